@@ -129,7 +129,7 @@ def flat_choices(env: CmsEnv, td: TensorDictBase) -> torch.Tensor:
 def assert_conserved(metrics: TensorDictBase, state: TensorDictBase) -> None:
     m = metrics
     assert torch.equal(m["generated"], m["completed"] + m["expired"] + m["dropped"] + m["stored"])
-    assert torch.equal(m["stored"], (state["holder"] >= 0).sum(1))
+    assert torch.equal(m["stored"], (state["holder"] < state["battery_j"].shape[1]).sum(1))
     assert torch.equal(m["completed"], m["completed_common"] + m["completed_burst"])
     assert torch.equal(m["completed_by_origin"].sum(-1), m["completed"])
     assert torch.equal(m["completed_by_deliverer"].sum(-1), m["completed"])
@@ -139,11 +139,20 @@ def assert_conserved(metrics: TensorDictBase, state: TensorDictBase) -> None:
 
 def assert_resources_within_bounds(env: CmsEnv) -> None:
     tables, state = env.tables, env.state
-    storage = torch.zeros(env.batch_size[0], env.plan.n_sats + 1, dtype=torch.float64)
-    holder = state["holder"]
-    volume = torch.where(holder >= 0, tables.class_volume.double()[state["cls"]], 0.0)
-    storage.scatter_add_(1, torch.where(holder >= 0, holder, env.plan.n_sats), volume)
+    n = env.plan.n_sats
+    storage = torch.zeros(env.batch_size[0], n + 1, dtype=torch.float64)
+    holder = state["holder"]  # N marks a free entry
+    stored = holder < n
+    volume = torch.where(stored, tables.class_volume.double()[state["cls"]], 0.0)
+    storage.scatter_add_(1, holder, volume)
     assert bool((storage[:, :-1] <= tables.storage_max.double() + 1e-6).all()), "storage above B_max"
+    # the per-satellite totals the step and collection maintain agree with a rescan of the buffer
+    count = torch.zeros(env.batch_size[0], n + 1, dtype=torch.long).scatter_add_(1, holder, stored.long())
+    deadlines = torch.zeros(env.batch_size[0], n + 1, dtype=torch.long).scatter_add_(
+        1, holder, torch.where(stored, state["deadline"], 0))
+    assert torch.equal(state["stored_count"], count[:, :-1]), "maintained mission counts drifted"
+    assert torch.equal(state["deadline_sum"], deadlines[:, :-1]), "maintained deadline sums drifted"
+    assert torch.allclose(state["stored_gbit"], storage[:, :-1], atol=1e-9), "maintained storage drifted"
     battery = state["battery_j"]
     assert bool((battery >= 0).all()) and bool((battery <= tables.battery_max + 1e-9).all())
 
@@ -154,13 +163,14 @@ def check_slot(env: CmsEnv, before: TensorDictBase, choice: torch.Tensor, nxt: T
     t = before["t"][0].item()
     b_idx = torch.arange(choice.shape[0])[:, None]
     hb, ha = before["holder"], after["holder"]
-    was = hb >= 0
+    n = env.plan.n_sats
+    was = hb < n
     # a buffer entry keeps its position while stored; the key (which encodes the creation slot) tells a
     # surviving mission from a new arrival collected into a freed entry
-    same = was & (ha >= 0) & (after["key"] == before["key"])
+    same = was & (ha < n) & (after["key"] == before["key"])
     moved = same & (ha != hb)
     removed = was & ~same
-    sender = hb.clamp_min(0)
+    sender = hb.clamp(max=n - 1)
     c = choice[b_idx, sender]  # [B, W] the holder's choice
     feasible = tables.feasible[t][sender, c]
     # moves only over the chosen, feasible relay link; downlinks only where the chosen SGL is feasible
@@ -178,7 +188,7 @@ def check_slot(env: CmsEnv, before: TensorDictBase, choice: torch.Tensor, nxt: T
     assert bool(((removed & ~expiring).sum(1) <= slot_completed).all())
     assert bool(((removed & ~down_ok).sum(1) <= slot_expired).all())
     # nothing stored outlives its survival
-    assert bool(((ha < 0) | (after["deadline"] > t + 1)).all()), "a stored mission outlived its survival"
+    assert bool(((ha >= n) | (after["deadline"] > t + 1)).all()), "a stored mission outlived its survival"
     # a satellite that sent or received ends the slot's consumption at or above E_min
     harvest = tables.harvest_j[t]
     e_max, e_min = tables.battery_max, tables.battery_min
@@ -339,11 +349,12 @@ def test_partial_reset_leaves_the_other_entries_untouched():
     for _ in range(3):
         td = reset_one.step(observation_policy(reset_one, td))["next"]
         ref = control.step(observation_policy(control, ref))["next"]
-    stored_before = int((reset_one.state["holder"][1] >= 0).sum())
+    free = reset_one.plan.n_sats
+    stored_before = int((reset_one.state["holder"][1] < free).sum())
     td.set("_reset", torch.tensor([[True], [False]]))
     td = reset_one.reset(td)
     assert reset_one.state["t"].tolist() == [0, 3]
-    assert int((reset_one.state["holder"][1] >= 0).sum()) == stored_before, "entry 1 collected its slot again"
+    assert int((reset_one.state["holder"][1] < free).sum()) == stored_before, "entry 1 collected its slot again"
     for slot in range(3, 8):
         assert_same_td(td[1:2].exclude("_reset"), ref[1:2], f"entry 1 at slot {slot}")
         td = reset_one.step(observation_policy(reset_one, td))["next"]

@@ -266,7 +266,7 @@ def stored_gbit(env: CmsEnv, b: int = 0) -> list[float]:
     out = [0.0] * N_SATS
     state = env.state
     for holder, cls in zip(state["holder"][b].tolist(), state["cls"][b].tolist(), strict=True):
-        if holder >= 0:
+        if holder < env.plan.n_sats:  # N marks a free entry
             out[holder] += env.classes[cls].volume_gbit
     return out
 
@@ -275,7 +275,7 @@ def held(env: CmsEnv, b: int = 0) -> list[tuple[int, int, int, int]]:
     """The stored missions as sorted (holder, origin, class, deadline) tuples."""
     state = env.state
     rows = zip(*(state[k][b].tolist() for k in ("holder", "origin", "cls", "deadline")), strict=True)
-    return sorted(r for r in rows if r[0] >= 0)
+    return sorted(r for r in rows if r[0] < env.plan.n_sats)
 
 
 def battery_j(env: CmsEnv, b: int = 0) -> list[float]:

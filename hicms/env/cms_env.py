@@ -70,6 +70,7 @@ class CmsEnv(EnvBase):
         self._scripted: list[dict[str, torch.Tensor]] | None = None
         self._state: TensorDict | None = None
         self._make_specs()
+        self._build_observation_tables()
         self.set_seed(seed)
 
     # ----------------------------------------------------------------- specs
@@ -178,6 +179,7 @@ class CmsEnv(EnvBase):
         self._key_span = width
         self._pool = TensorDict(fields, batch_size=[len(sizes)]).to(self.device)
         self._slot_ptr = slot_ptr.to(self.device)
+        self._arrivals = dynamics.arrival_table(self._pool, self._slot_ptr, self._max_new, self.tables)
 
     # ----------------------------------------------------------------- reset and step
     def _reset(self, tensordict: TensorDictBase | None = None, seed: int | None = None, **kwargs) -> TensorDictBase:
@@ -205,8 +207,7 @@ class CmsEnv(EnvBase):
             dev_mask = mask.to(self.device)
             self._state[dev_mask] = fresh[dev_mask]
         self._reset_counters(mask.to(self.device))
-        dynamics.collect(self._state, self._pool, self._slot_ptr, self._max_new, self.tables, self._counters,
-                         rows=mask.to(self.device))
+        dynamics.collect(self._state, self._arrivals, self.tables, self._counters, rows=mask.to(self.device))
         out = self._observe(bms_active=None)
         done = torch.zeros(b_size, 1, dtype=torch.bool, device=self.device)
         self._write_done(out, done)
@@ -218,9 +219,9 @@ class CmsEnv(EnvBase):
         if width <= current:
             return state
         pad = width - current
-        for name in ("holder", "origin", "cls", "deadline", "key"):
+        for name in dynamics.BUFFERS:
             value = state[name]
-            fill = -1 if name == "holder" else 0
+            fill = self.plan.n_sats if name == "holder" else 0
             extra = torch.full((value.shape[0], pad), fill, dtype=value.dtype, device=value.device)
             state.set(name, torch.cat((value[:, :current], extra, value[:, current:]), 1), inplace=False)
         return state
@@ -239,7 +240,7 @@ class CmsEnv(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         choice, bms_active = self._choices(tensordict)
         out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas, self._key_span)
-        dynamics.collect(self._state, self._pool, self._slot_ptr, self._max_new, self.tables, self._counters)
+        dynamics.collect(self._state, self._arrivals, self.tables, self._counters)
         scale = self.setup.env.reward_scale_gbit
         reward = ((out["downlinked_gbit"] + out["origin_credit_gbit"] - out["rejected_gbit"]) / scale).clamp(-2, 2)
         result = self._observe(bms_active=bms_active)
@@ -282,9 +283,9 @@ class CmsEnv(EnvBase):
 
     def _checked(self, td: TensorDictBase, group: str, name: str) -> torch.Tensor:
         key = (group, name)
-        if key not in td.keys(include_nested=True):
+        action = td.get(key, None)
+        if action is None:
             raise KeyError(f"action entry {key} is missing from the tensordict passed to step()")
-        action = td.get(key)
         n = len(self.group_index[group])
         if action.shape != (self.batch_size[0], n):
             raise ValueError(f"action {key} has shape {tuple(action.shape)}; expected "
@@ -308,15 +309,11 @@ class CmsEnv(EnvBase):
     def _satellite_state(self) -> torch.Tensor:
         """Per-satellite (B~, E~, Ce~, Rs~) [B, N, 4], normalised and clipped to [0, 2] (docs/model.md)."""
         state, tables = self._state, self.tables
-        n = self.plan.n_sats
         t = state["t"].clamp(max=self.plan.n_slots - 1)
-        holder = state["holder"]
-        stored = holder >= 0
-        index = torch.where(stored, holder, n)
-        storage = dynamics.storage_gbit(state, tables)
-        remaining = torch.where(stored, state["deadline"] - state["t"][:, None], 0).float()
-        count = dynamics.per_satellite(stored.float(), index, n)
-        mean_remaining = dynamics.per_satellite(remaining, index, n) / count.clamp_min(1.0)
+        count = state["stored_count"]
+        storage = state["stored_gbit"].float()
+        mean_remaining = (state["deadline_sum"] - state["t"][:, None] * count) / count.clamp_min(1)
+        self._stored = count.sum(1)
         energy = state["battery_j"] / (tables.battery_min + tables.nominal_j)
         feats = torch.stack(
             (storage / tables.storage_max, energy.float(), tables.sgl_mean_rate_mbps[t] / tables.sgl_ref_rate_mbps,
@@ -325,51 +322,63 @@ class CmsEnv(EnvBase):
         )
         return feats.clamp(0.0, 2.0)
 
-    def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
-        b_size, n = self.batch_size[0], self.plan.n_sats
-        feats = self._satellite_state()
-        padded = torch.cat((feats, torch.zeros_like(feats[:, :1])), 1)
+    def _build_observation_tables(self) -> None:
+        """Everything in an observation that depends only on the slot or the topology, computed once: the
+        masks of every group per slot, and for every observation entry a flat index into the [B, 4 x (N + 1)]
+        satellite features, so that each observation is a single index_select in its final layout."""
+        n = self.plan.n_sats
         relay = self.plan.topology.relay_sat
-        relay_idx = torch.where(relay >= 0, relay, n)
-        relays = padded[:, relay_idx]  # [B, N, L, 4]
-        own = feats[:, :, None]
-        bms = torch.cat((own, relays[:, :, :4]), 2)  # [B, N, 5, 4]
-        t = self._state["t"].clamp(max=self.plan.n_slots - 1)
-        feasible = self.tables.feasible[t]  # [B, N, L+2]
-        out = TensorDict({}, batch_size=[b_size], device=self.device)
-        self._masks = {}
+        entity = torch.cat((torch.arange(n, device=relay.device)[:, None], torch.where(relay >= 0, relay, n)), 1)
+        feature = torch.arange(FEATURES, device=relay.device)[:, None] * (n + 1)
+        feasible = self.tables.feasible  # [T, N, L+2]
         direct = self.structure == "direct"
+        self._obs_index, self._mask_table = {}, {}
         for g in GROUPS:
             idx = self.group_index[g]
-            out[g] = TensorDict({}, batch_size=[b_size, len(idx)], device=self.device)
             if g == "cs" and self.structure == "flat":
-                obs = torch.cat((own, relays), 2)[:, idx]
-                mask = structures.flat_mask(feasible[:, idx])
+                ent, mask = entity[idx], structures.flat_mask(feasible[:, idx])
             else:
-                obs = bms[:, idx]
-                mask = structures.bms_mask(feasible[:, idx], direct_only=direct)
-            out[g, "observation"] = obs.transpose(-1, -2).contiguous()
-            out[g, "action_mask"] = mask
+                ent, mask = entity[idx, :5], structures.bms_mask(feasible[:, idx], direct_only=direct)
+            self._obs_index[(g, "observation")] = (feature[None] + ent[:, None, :]).flatten()  # [n, 4, E]
+            self._mask_table[(g, "action_mask")] = mask
+            if g == "cs" and self.structure == "hierarchical":
+                # the TMS sees its own domain as the mean over the CS and its present ISL relays, then its IDLs
+                self._obs_index[(g, "aux")] = (feature[None] + entity[idx, None, 5:]).flatten()
+                self._mean_count = 1.0 + (relay[idx, :4] >= 0).sum(1).float()[:, None]  # [n, 1]
+                self._mask_table[(g, "tms_action_mask")] = structures.tms_mask(feasible[:, idx], self.n_aux)
+
+    def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
+        b_size = self.batch_size[0]
+        feats = self._satellite_state()  # [B, N, 4]
+        table = torch.cat((feats.transpose(1, 2), torch.zeros_like(feats[:, :1]).transpose(1, 2)), 2)
+        table = table.reshape(b_size, -1)  # [B, 4 x (N + 1)], the last column of each feature zero
+        t = self._state["t"].clamp(max=self.plan.n_slots - 1)
+        out = TensorDict({}, batch_size=[b_size], device=self.device)
+        self._masks = {}
+        for g in GROUPS:
+            n_g = len(self.group_index[g])
+            obs = table.index_select(1, self._obs_index[(g, "observation")]).view(b_size, n_g, FEATURES, -1)
+            mask = self._mask_table[(g, "action_mask")][t]
+            group = {"observation": obs, "action_mask": mask}
             self._masks[(g, "action_mask")] = mask
             self.full_action_spec[g, "action"].update_mask(mask)
             if g == "cs" and self.structure == "hierarchical":
-                present = torch.cat((torch.ones_like(relay[:, :1]), relay[:, :4] >= 0), 1).float()  # [N, 5]
-                mean = (bms * present[None, :, :, None]).sum(2) / present.sum(1)[None, :, None]
-                tms_obs = torch.cat((mean[:, :, None], relays[:, :, 4:]), 2)[:, idx]
-                tms_mask = structures.tms_mask(feasible[:, idx], self.n_aux)
-                out[g, "tms_observation"] = tms_obs.transpose(-1, -2).contiguous()
-                out[g, "tms_action_mask"] = tms_mask
+                mean = obs.sum(-1, keepdim=True) / self._mean_count[None, :, :, None]
+                aux = table.index_select(1, self._obs_index[(g, "aux")]).view(b_size, n_g, FEATURES, -1)
+                tms_mask = self._mask_table[(g, "tms_action_mask")][t]
+                group["tms_observation"] = torch.cat((mean, aux), -1)
+                group["tms_action_mask"] = tms_mask
                 self._masks[(g, "tms_action_mask")] = tms_mask
                 self.full_action_spec[g, "tms_action"].update_mask(tms_mask)
-                active = bms_active if bms_active is not None else torch.ones(b_size, len(idx), 1, dtype=torch.bool,
-                                                                                device=self.device)
-                out[g, "bms_active"] = active
+                group["bms_active"] = bms_active if bms_active is not None else torch.ones(
+                    b_size, n_g, 1, dtype=torch.bool, device=self.device)
+            out[g] = TensorDict(group, batch_size=[b_size, n_g], device=self.device)
         out["metrics"] = self._metrics()
         return out
 
     def _metrics(self) -> TensorDict:
         c = self._counters
-        stored = (self._state["holder"] >= 0).sum(1)
+        stored = self._stored  # counted from the buffer by _satellite_state
         matrix = c["completed_matrix"]
         by_deliverer = matrix.sum(2)
         cm_from = (matrix * self.tables.domain_is_cm[None, None, :]).sum(2)

@@ -1,9 +1,12 @@
 """One slot of the CMS dynamics (MODEL.md section 9), vectorized over a batch of scenarios and all missions.
 
-Stored missions live in a fixed-width buffer per scenario ([B, W], ``holder`` = -1 marks a free entry). Every
+Stored missions live in a fixed-width buffer per scenario ([B, W], ``holder`` = N marks a free entry, so the
+holder is itself the scatter index of every per-satellite sum, N collecting what belongs to no satellite). Every
 per-satellite quantity is a scatter over that buffer, and every "in serving order while it fits" rule is a sort
-by (satellite, serving key) followed by a segmented cumulative sum, so no Python loop touches a satellite or a
-mission.
+by (satellite, serving key) followed by a segmented cumulative sum over the satellites whose queue does not fit
+whole, so no Python loop touches a satellite or a mission. Those sums are integers (bits, nanojoules): exact,
+so batched runs equal one-by-one runs and a mission that exactly fills a budget fits. ``docs/performance.md``
+says what each of these choices buys.
 
 Rules fixed here (docs/model.md explains them):
 - a sender sends its queue strictly in serving order and stops at the first mission that does not fit the
@@ -22,13 +25,15 @@ from tensordict import TensorDict
 from hicms.env.tables import StaticTables
 
 
-def segmented_cumsum(values: torch.Tensor, groups: torch.Tensor) -> torch.Tensor:
-    """Inclusive cumulative sum along dim 1 restarting where the (sorted, non-decreasing) group changes."""
+def segmented_cumsum(values: torch.Tensor, groups: torch.Tensor, n_groups: int) -> torch.Tensor:
+    """Inclusive cumulative sum along dim 1 restarting where the (sorted, non-decreasing) group changes;
+    groups lie in [0, n_groups). A segment starts at the count of smaller groups in its row (a scatter and a
+    gather: a cummax over start flags is ~10x slower on CPU)."""
+    counts = torch.zeros(groups.shape[0], n_groups, dtype=torch.long, device=groups.device)
+    counts.scatter_add_(1, groups, torch.ones_like(groups))
+    start = (counts.cumsum(1) - counts).gather(1, groups)
     total = values.cumsum(1)
-    start = torch.ones_like(groups, dtype=torch.bool)
-    start[:, 1:] = groups[:, 1:] != groups[:, :-1]
-    base = torch.where(start, total - values, torch.zeros_like(total))
-    return total - base.cummax(1).values
+    return total - (total - values).gather(1, start)
 
 
 def per_satellite(values: torch.Tensor, index: torch.Tensor, n_sats: int) -> torch.Tensor:
@@ -37,102 +42,186 @@ def per_satellite(values: torch.Tensor, index: torch.Tensor, n_sats: int) -> tor
     return out.scatter_add_(1, index, values)[:, :n_sats]
 
 
-def in_order_within(limit: list[torch.Tensor], group: torch.Tensor, key: torch.Tensor,
-                    amounts: list[torch.Tensor], n_sats: int, key_span: int) -> torch.Tensor:
+UNITS = 1e9  # admission sums in integer units: bits per Gbit, nanojoules per joule
+
+
+def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, amounts: list[torch.Tensor],
+                    limit: list[torch.Tensor], totals: list[torch.Tensor], n_sats: int,
+                    key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """Which entries fit, in serving order within each group, under every per-group budget.
 
-    ``group`` [B, W] is a satellite index or N for entries that take no part; ``key`` [B, W] is each entry's
-    serving rank (unique within a scenario, < ``key_span``); ``amounts`` are [B, W] costs and ``limit`` the
-    matching [B, N] budgets. Returns a bool [B, W] mask, a prefix of each group's serving order.
+    Only entries where ``part`` [B, W] is True take part; ``group`` [B, W] is a satellite index (< N where
+    ``part``, N allowed elsewhere); ``key`` [B, W] each entry's serving rank (unique within a scenario,
+    < ``key_span``); ``amounts`` are [B, W] float64 costs (Gbit or J), ``limit`` the matching [B, N] budgets
+    and ``totals`` each amount's [B, N] sum over the participants (the caller has them from per-satellite
+    quantities, which saves a scatter over the buffer). Returns the bool [B, W] mask (a prefix of each
+    group's serving order) and, per amount, the [B, N] sum over the entries that fit.
+
+    A group whose totals fit every budget takes all its entries; only the others ("tight" groups) are sorted
+    by (scenario, group, rank). Their running sums are integers (amount x 1e9, rounded: whole bits of a Gbit,
+    whole nanojoules of a joule) compared with the floored budget, so they are exact: no summation order,
+    and so no batch composition, can change a decision, and a mission that exactly fills a budget fits.
     """
     batch, width = group.shape
-    # one flat sort by (scenario, group, rank): an integer radix sort on 1-D data beats a batched row sort,
-    # and int32 keys halve its passes whenever the packed key fits
-    span = batch * (n_sats + 1) * key_span
-    dtype = torch.int32 if span < 2**31 else torch.int64
-    row = torch.arange(batch, device=group.device)[:, None]
-    packed = ((row * (n_sats + 1) + group) * key_span + key).to(dtype)
-    flat = torch.sort(packed.flatten(), stable=True).indices.view(batch, width)
-    order = flat - row * width
-    sorted_group = group.gather(1, order)
-    fits = sorted_group < n_sats
+    device = group.device
+    over = torch.zeros(batch, n_sats + 1, dtype=torch.bool, device=device)
+    for total, budget in zip(totals, limit, strict=True):
+        over[:, :n_sats] |= total > budget
+    tight = over.gather(1, group) & part
+    fits = part ^ tight
+    sums = [torch.where(over[:, :n_sats], 0.0, total) for total in totals]
+    flat = tight.view(-1).nonzero().squeeze(1)
+    if flat.numel() == 0:
+        return fits, sums
+    # one flat sort of the tight entries by (scenario, group, rank); int32 keys whenever the packed key fits
+    segments = batch * (n_sats + 1)
+    dtype = torch.int32 if segments * key_span < 2**31 else torch.int64
+    segment = flat // width * (n_sats + 1) + group.view(-1)[flat]
+    sorted_key, order = torch.sort((segment * key_span + key.view(-1)[flat]).to(dtype), stable=True)
+    flat = flat[order]
+    segment = (sorted_key // key_span).long()
+    per_segment = torch.bincount(segment, minlength=segments)
+    start = (per_segment.cumsum(0) - per_segment)[segment]
+    ok = torch.ones_like(flat, dtype=torch.bool)
+    picked = []
     for amount, budget in zip(amounts, limit, strict=True):
-        cum = segmented_cumsum(amount.gather(1, order), sorted_group)
-        padded = torch.cat((budget, torch.zeros_like(budget[:, :1])), 1)
-        fits &= cum <= padded.gather(1, sorted_group)
-    return torch.zeros_like(fits).scatter_(1, order, fits)
+        value = amount.reshape(-1)[flat]
+        units = (value * UNITS).round().long()
+        running = units.cumsum(0)
+        cum = running - (running - units)[start]
+        cap = torch.cat((budget, torch.zeros_like(budget[:, :1])), 1).reshape(-1)
+        ok &= cum <= (cap * UNITS).floor().long()[segment]
+        picked.append(value)
+    fits.view(-1)[flat] = ok  # tight entries are False in ``fits`` so far
+    for total, value in zip(sums, picked, strict=True):
+        fitted = torch.zeros(segments, dtype=total.dtype, device=device).index_add_(0, segment, value * ok)
+        total += fitted.view(batch, n_sats + 1)[:, :n_sats]
+    return fits, sums
 
 
 def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> TensorDict:
-    """Empty buffers; ``width`` W + 1 entries, the last one a scratch slot that always stays free."""
+    """Empty buffers; ``width`` W + 1 entries, the last one a scratch slot that always stays free.
+    ``volume`` (Gbit, 0 on free entries) duplicates ``class_volume[cls]`` so the step need not look it up;
+    ``stored_gbit``, ``stored_count`` and ``deadline_sum`` [B, N] are each satellite's stored volume, mission
+    count and sum of deadlines, kept current by the step and by collection so that neither collection nor
+    the observation rescans the buffer."""
     long = dict(dtype=torch.long, device=device)
     return TensorDict(
         {
             "t": torch.zeros(batch, **long),
             "battery_j": torch.zeros(batch, n_sats, dtype=torch.float64, device=device),
-            "holder": torch.full((batch, width + 1), -1, **long),
+            "holder": torch.full((batch, width + 1), n_sats, **long),
             "origin": torch.zeros(batch, width + 1, **long),
             "cls": torch.zeros(batch, width + 1, **long),
             "deadline": torch.zeros(batch, width + 1, **long),
             "key": torch.zeros(batch, width + 1, **long),
+            "volume": torch.zeros(batch, width + 1, dtype=torch.float32, device=device),
+            "stored_gbit": torch.zeros(batch, n_sats, dtype=torch.float64, device=device),
+            "stored_count": torch.zeros(batch, n_sats, **long),
+            "deadline_sum": torch.zeros(batch, n_sats, **long),
         },
         batch_size=[batch],
         device=device,
     )
 
 
-def storage_gbit(state: TensorDict, tables: StaticTables) -> torch.Tensor:
-    """Stored volume [B, N] (eq. Storage's B^t), derived from the buffer rather than tracked separately."""
-    holder = state["holder"]
+BUFFERS = ("holder", "origin", "cls", "deadline", "key", "volume")
+
+
+
+
+def occupancy(state: TensorDict, n_sats: int) -> None:
+    """Per-satellite stored volume (eq. Storage's B^t, float64), mission count and deadline sum (exact
+    integers), from the buffer: one scatter each."""
+    index = state["holder"]
+    batch, width = index.shape
+    zeros = dict(device=index.device)
+    one = torch.ones(1, dtype=torch.long, **zeros).expand(batch, width)
+    for name, values, dtype in (("stored_gbit", state["volume"].double(), torch.float64),
+                                ("stored_count", one, torch.long), ("deadline_sum", state["deadline"], torch.long)):
+        out = torch.zeros(batch, n_sats + 1, dtype=dtype, **zeros).scatter_add_(1, index, values)
+        state[name] = out[:, :n_sats]
+
+
+def arrival_table(pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables: StaticTables) -> TensorDict:
+    """Each scenario's arrivals per slot, padded to ``max_new`` [B, T, max_new], with everything about them
+    that does not depend on the state precomputed once per episode: their fields (origin, class, deadline,
+    key; int32), volume, the running volume per origin in serving order, and the per-domain counts."""
+    batch, t_slots = slot_ptr.shape[0], tables.n_slots
+    device = slot_ptr.device
+    start = slot_ptr[:, :-1]  # [B, T]
+    count = slot_ptr[:, 1:] - start
+    offsets = torch.arange(max_new, device=device)
+    valid = offsets < count[..., None]  # [B, T, max_new]
+    idx = (start[..., None] + offsets).clamp(max=pool["origin"].shape[1] - 1).view(batch, -1)
+    fields = [pool[name].gather(1, idx).view(batch, t_slots, max_new) for name in ("origin", "cls", "deadline", "key")]
+    origin, cls = fields[0], fields[1]
+    volume = torch.where(valid, tables.class_volume[cls], 0.0)
     n = tables.storage_max.shape[0]
-    volume = torch.where(holder >= 0, tables.class_volume[state["cls"]], 0.0)
-    return per_satellite(volume, torch.where(holder >= 0, holder, n), n)
+    # the pool is sorted by (slot, origin, serving key): one slot's arrivals are already in serving order
+    group = torch.where(valid, origin, n).view(batch * t_slots, max_new)
+    cum_volume = segmented_cumsum(volume.view(batch * t_slots, max_new), group, n + 1).view_as(volume)
+    k = tables.domain_is_cm.shape[0]
+    domain = torch.where(valid, tables.sat_domain[origin], k).view(batch * t_slots, max_new)
+    by_domain = torch.zeros(batch * t_slots, k + 1, dtype=torch.long, device=device)
+    by_domain.scatter_add_(1, domain, torch.ones_like(domain))
+    return TensorDict(
+        {"fields": torch.stack(fields, -1).int(), "volume": volume, "cum_volume": cum_volume, "count": count,
+         "by_domain": by_domain[:, :k].view(batch, t_slots, k)},
+        batch_size=[batch, t_slots], device=device,
+    )
 
 
-def collect(state: TensorDict, pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables: StaticTables,
-            counters: TensorDict, rows: torch.Tensor | None = None) -> None:
+def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, counters: TensorDict,
+            rows: torch.Tensor | None = None) -> None:
     """Collect the missions created at each scenario's current slot (only in ``rows`` if given, e.g. the
-    entries of a partial reset); those that do not fit are dropped."""
+    entries of a partial reset); those that do not fit their origin's free storage are dropped."""
     n = tables.storage_max.shape[0]
     t = state["t"]
+    batch = t.shape[0]
     active = t < tables.n_slots
     if rows is not None:
         active = active & rows
-    start = slot_ptr.gather(1, t.clamp(max=tables.n_slots - 1)[:, None])
-    count = slot_ptr.gather(1, (t.clamp(max=tables.n_slots - 1) + 1)[:, None]) - start
-    count = torch.where(active[:, None], count, 0)
-    offsets = torch.arange(max_new, device=t.device)
-    valid = offsets < count
-    idx = (start + offsets).clamp(max=pool["origin"].shape[1] - 1)
-    origin, cls = pool["origin"].gather(1, idx), pool["cls"].gather(1, idx)
-    deadline, key = pool["deadline"].gather(1, idx), pool["key"].gather(1, idx)
-    volume = tables.class_volume[cls]
-    free = torch.cat((tables.storage_max - storage_gbit(state, tables), torch.zeros_like(t[:, None])), 1)
-    # the pool is sorted by (slot, origin, serving key): one slot's arrivals are already in serving order
-    group = torch.where(valid, origin, n)
-    volume = torch.where(valid, volume, 0.0)
-    accept = (segmented_cumsum(volume, group) <= free.gather(1, group)) & valid
+    slot = t.clamp(max=tables.n_slots - 1)
+    if bool((slot == slot[0]).all()):  # scenarios in step (the usual case): a view of one slot's column
+        now = {name: value[:, int(slot[0])] for name, value in arrivals.items()}
+    else:
+        rows_index = torch.arange(batch, device=t.device)
+        now = {name: value[rows_index, slot] for name, value in arrivals.items()}
+    origin, cls, deadline, key = now["fields"].long().unbind(-1)
+    volume = now["volume"]
+    count = torch.where(active, now["count"], 0)
+    max_new = volume.shape[1]
+    valid = torch.arange(max_new, device=t.device) < count[:, None]
+    free = tables.storage_max - state["stored_gbit"]
+    accept = (now["cum_volume"] <= free.gather(1, origin)) & valid
 
     holder = state["holder"]
     width = holder.shape[1] - 1
-    is_free = holder[:, :width] < 0
-    score = torch.where(is_free, width - torch.arange(width, device=t.device), 0)
-    free_pos = score.topk(min(max_new, width), dim=1).indices
-    rank = (accept.cumsum(1) - 1).clamp(0, free_pos.shape[1] - 1)
+    # the j-th lowest free column for j < max_new, by bisection on the running count of free columns (the
+    # scratch column stands in when a row has fewer)
+    free_count = (holder[:, :width] == n).cumsum(1)
+    wanted = torch.arange(1, max_new + 1, device=t.device).expand(batch, -1).contiguous()
+    free_pos = torch.searchsorted(free_count, wanted).clamp(max=width)
+    rank = (accept.cumsum(1) - 1).clamp(0, max_new - 1)
     pos = torch.where(accept, free_pos.gather(1, rank), width)
-    for name, value in (("origin", origin), ("cls", cls), ("deadline", deadline), ("key", key)):
+    for name, value in (("origin", origin), ("cls", cls), ("deadline", deadline), ("key", key),
+                        ("volume", volume)):
         state[name].scatter_(1, pos, value)
-    holder.scatter_(1, pos, torch.where(accept, origin, -1))
-    holder[:, width] = -1
-    k = tables.domain_is_cm.shape[0]
-    domain = torch.where(valid, tables.sat_domain[origin], k)
-    by_domain = torch.zeros(valid.shape[0], k + 1, dtype=torch.long, device=t.device)
-    counters["generated_by_origin"] += by_domain.scatter_add_(1, domain, valid.long())[:, :k]
-    counters["generated"] += valid.sum(1)
-    counters["dropped"] += (valid & ~accept).sum(1)
+    holder.scatter_(1, pos, torch.where(accept, origin, n))
+    holder[:, width] = n
+    state["volume"][:, width] = 0.0
+    into = torch.where(accept, origin, n)
+    for name, values in (("stored_gbit", volume.double()), ("stored_count", accept.long()), ("deadline_sum", deadline)):
+        added = torch.zeros(batch, n + 1, dtype=values.dtype, device=t.device).scatter_add_(1, into, values)
+        state[name] = state[name] + added[:, :n]
+    n_accepted = accept.sum(1)
+    counters["generated_by_origin"] += torch.where(active[:, None], now["by_domain"], 0)
+    counters["generated"] += count
+    counters["dropped"] += count - n_accepted
     keep = ~rows if rows is not None else torch.zeros_like(active)
-    counters["slot_generated"] = torch.where(keep, counters["slot_generated"], valid.sum(1))
-    counters["slot_dropped"] = torch.where(keep, counters["slot_dropped"], (valid & ~accept).sum(1))
+    counters["slot_generated"] = torch.where(keep, counters["slot_generated"], count)
+    counters["slot_dropped"] = torch.where(keep, counters["slot_dropped"], count - n_accepted)
 
 
 def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: StaticTables, antennas: int
@@ -147,7 +236,7 @@ def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: Stati
     order = torch.argsort(group * n + elev_rank, dim=1)
     sorted_group = group.gather(1, order)
     ones = torch.ones_like(sorted_group)
-    position = segmented_cumsum(ones, sorted_group)
+    position = segmented_cumsum(ones, sorted_group, g_count + 1)
     served = torch.zeros_like(is_down).scatter_(1, order, position <= antennas)
     return is_down & served
 
@@ -155,16 +244,15 @@ def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: Stati
 def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, counters: TensorDict,
               antennas: int | None, key_span: int) -> dict[str, torch.Tensor]:
     """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes."""
-    n = choice.shape[1]
+    batch, n = choice.shape
     t = state["t"].clamp(max=tables.n_slots - 1)
-    holder, cls, key = state["holder"], state["cls"], state["key"]
-    stored = holder >= 0
-    volume = torch.where(stored, tables.class_volume[cls], 0.0)
-    storage = per_satellite(volume, torch.where(stored, holder, n), n)
+    holder, key, volume = state["holder"], state["key"], state["volume"]
+    sat = holder  # [B, W]: N on free entries
     battery = state["battery_j"]
 
+    # per-satellite link decisions ([B, N])
     rate = tables.rate_mbps[t].gather(2, choice[..., None])[..., 0]
-    target = tables.choice_target.expand(choice.shape[0], -1, -1).gather(2, choice[..., None])[..., 0]
+    target = tables.choice_target.expand(batch, -1, -1).gather(2, choice[..., None])[..., 0]
     is_down = choice == 0
     if antennas is not None:
         is_down = limit_station_antennas(is_down, t, tables, antennas)
@@ -175,55 +263,72 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     energy_gbit = headroom_j / tx_w.clamp_min(1e-12) * rate / 1e3
     capacity_gbit = rate * tables.slot_s / 1e3
     send_limit = torch.where(sending, torch.minimum(capacity_gbit.double(), energy_gbit * (1 - 1e-9)), 0.0)
+    no_sat = torch.zeros_like(is_down[:, :1])
+    receiver_of = torch.cat((torch.where(is_relay & sending, target, n), torch.full_like(target[:, :1], n)), 1)
+    rx_j_per_gbit = torch.cat((1e3 / rate.clamp_min(1e-9).double() * tables.rx_w,
+                               torch.zeros_like(battery[:, :1])), 1)
 
-    sender = torch.where(stored, holder, n)
-    sent = in_order_within([send_limit], sender, key, [volume.double()], n, key_span) & stored
-    sender_ext = torch.cat((is_down, torch.zeros_like(is_down[:, :1])), 1)
-    downlinked = sent & sender_ext.gather(1, sender)
-    offered = sent & ~downlinked
-    sent_gbit = per_satellite(torch.where(sent, volume, 0.0), sender, n)
-    down_gbit = per_satellite(torch.where(downlinked, volume, 0.0), sender, n)
-    tx_j = torch.where(sending, sent_gbit.double() * 1e3 / rate.clamp_min(1e-9).double() * tx_w, 0.0)
+    # senders: each sending satellite's queue in serving order while capacity and energy last
+    volume64 = volume.double()
+    storage64 = state["stored_gbit"]
+    sending_ext = torch.cat((sending, no_sat), 1)
+    sent, (sent64,) = in_order_within(sending_ext.gather(1, sat), sat, key, [volume64], [send_limit],
+                                      [torch.where(sending, storage64, 0.0)], n, key_span)
+    downlinked = sent & torch.cat((is_down, no_sat), 1).gather(1, sat)
+    offered = sent ^ downlinked
+    sent_gbit = sent64.float()
+    down64 = torch.where(is_down, sent64, 0.0)
+    down_gbit = down64.float()
+    tx_j = torch.where(sending, sent64 * 1e3 / rate.clamp_min(1e-9).double() * tx_w, 0.0)
 
-    target_ext = torch.cat((target, torch.full_like(target[:, :1], n)), 1)
-    receiver = torch.where(offered, target_ext.gather(1, sender), n)
-    receiver = torch.where(receiver < 0, n, receiver)
-    rate_ext = torch.cat((rate, torch.ones_like(rate[:, :1])), 1)
-    rx_j_each = volume.double() * 1e3 / rate_ext.gather(1, sender).clamp_min(1e-9).double() * tables.rx_w
-    free_gbit = (tables.storage_max - storage + down_gbit).double()
+    # relays: offered missions (from all their senders) in serving order while storage and energy last
+    receiver = receiver_of.gather(1, sat)
+    rx_j_each = volume64 * rx_j_per_gbit.gather(1, sat)
+    free_gbit = tables.storage_max.double() - storage64 + down64
     rx_budget = (battery - tables.nominal_j - tx_j - tables.battery_min).clamp_min(0.0)
-    accepted = in_order_within([free_gbit, rx_budget], receiver, key, [volume.double(), rx_j_each], n,
-                               key_span) & offered
-    rejected = offered & ~accepted
-    rx_j = per_satellite(torch.where(accepted, rx_j_each, 0.0), receiver, n)
-    rejected_gbit = per_satellite(torch.where(rejected, volume, 0.0), sender, n)
+    # what each relay is offered, from its senders' totals ([B, N] scatters instead of buffer-wide ones)
+    offered64 = torch.where(is_down, 0.0, sent64)
+    offered_rx_j = offered64 * rx_j_per_gbit[:, :n]
+    into = receiver_of[:, :n]
+    totals = [torch.zeros_like(rx_j_per_gbit).scatter_add_(1, into, v)[:, :n] for v in (offered64, offered_rx_j)]
+    accepted, (_, rx_j) = in_order_within(offered, receiver, key, [volume64, rx_j_each], [free_gbit, rx_budget],
+                                          totals, n, key_span)
+    rejected = offered ^ accepted
+    rejected_gbit = per_satellite(volume, torch.where(rejected, sat, n), n)
 
+    # what the downlinks completed: counters from the (few) downlinked entries only
     origin = state["origin"]
-    origin_credit = per_satellite(torch.where(downlinked & (origin != holder), volume, 0.0),
-                                  torch.where(downlinked, origin, n), n)
-    burst = tables.class_burst[cls]
-    deliverer_domain = tables.sat_domain[holder.clamp_min(0)]
-    origin_domain = tables.sat_domain[origin]
+    row, col = downlinked.nonzero(as_tuple=True)
+    d_origin, d_holder = origin[row, col], holder[row, col]
+    d_volume = volume[row, col]
+    relayed = d_origin != d_holder
+    origin_credit = torch.zeros(batch * n, dtype=volume.dtype, device=volume.device)
+    origin_credit.index_add_(0, row * n + d_origin, torch.where(relayed, d_volume, 0.0))
+    origin_credit = origin_credit.view(batch, n)
     k = tables.domain_is_cm.shape[0]
-    pair = torch.where(downlinked, deliverer_domain * k + origin_domain, k * k)
-    matrix = torch.zeros(holder.shape[0], k * k + 1, dtype=torch.long, device=holder.device)
-    matrix.scatter_add_(1, pair, torch.ones_like(pair))
-    counters["completed_matrix"] += matrix[:, : k * k].view(-1, k, k)
-    counters["completed"] += downlinked.sum(1)
-    counters["completed_burst"] += (downlinked & burst).sum(1)
-    counters["completed_common"] += (downlinked & ~burst).sum(1)
-    counters["slot_completed"] = downlinked.sum(1)
+    pair = row * (k * k) + tables.sat_domain[d_holder] * k + tables.sat_domain[d_origin]
+    matrix = torch.bincount(pair, minlength=batch * k * k).view(batch, k, k)
+    burst = tables.class_burst[state["cls"][row, col]].long()
+    completed = torch.bincount(row, minlength=batch)
+    completed_burst = torch.bincount(row, weights=burst, minlength=batch).long() if row.numel() else completed * 0
+    counters["completed_matrix"] += matrix
+    counters["completed"] += completed
+    counters["completed_burst"] += completed_burst
+    counters["completed_common"] += completed - completed_burst
+    counters["slot_completed"] = completed
 
     new_holder = torch.where(accepted, receiver, holder)
-    new_holder = torch.where(downlinked, -1, new_holder)
-    expired = (new_holder >= 0) & (state["deadline"] <= state["t"][:, None] + 1)
+    expired = ~downlinked & (new_holder < n) & (state["deadline"] <= state["t"][:, None] + 1)
+    gone = downlinked | expired
     counters["expired"] += expired.sum(1)
     counters["slot_expired"] = expired.sum(1)
-    state["holder"] = torch.where(expired, -1, new_holder)
+    state["holder"] = torch.where(gone, n, new_holder)
+    state["volume"] = torch.where(gone, 0.0, volume)
+    occupancy(state, n)
 
     harvest = tables.harvest_j[t]
     drained = (battery - tables.nominal_j - tx_j - rx_j).clamp_min(0.0)
     state["battery_j"] = torch.minimum(drained + harvest, tables.battery_max)
     state["t"] = state["t"] + 1
     return {"sent_gbit": sent_gbit, "downlinked_gbit": down_gbit, "origin_credit_gbit": origin_credit,
-            "rejected_gbit": rejected_gbit, "tx_j": tx_j, "rx_j": rx_j, "storage_before_gbit": storage}
+            "rejected_gbit": rejected_gbit, "tx_j": tx_j, "rx_j": rx_j, "storage_before_gbit": storage64.float()}
