@@ -110,6 +110,9 @@ env:
   reward_scale_gbit: 6.0
   # raise on an out-of-range or masked action (one check per step); false trusts the policy's masks
   check_actions: true
+  # the CS's TMS state (hierarchical only): mean (the paper: mean of the BMS joint state, then the IDL
+  # partners) or own_and_mean (the CS's own state first: see docs/RESULTS.md on why HICMS stops using IDLs)
+  tms_state: mean
 
 train:
   # scenarios simulated side by side per rollout; episodes are counted over all of them

@@ -440,6 +440,9 @@ class ResourceConfig:
 ACTION_STRUCTURES = ("hierarchical", "independent", "direct", "flat")
 
 
+TMS_STATES = ("mean", "own_and_mean")
+
+
 @dataclass
 class EnvConfig:
     batch_size: int = 1
@@ -447,12 +450,16 @@ class EnvConfig:
     reward_scale_gbit: float = 6.0
     # raise on an out-of-range or masked action (a check per step); false trusts the policy
     check_actions: bool = True
+    # the CS's TMS state: "mean" (the paper: mean of the BMS joint state, then the IDL partners) or
+    # "own_and_mean" (the CS's own state first, so the TMS sees whether it can downlink itself)
+    tms_state: str = "mean"
 
     def validate(self, path: str) -> None:
         require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")
         require(self.action_structure in ACTION_STRUCTURES, f"{path}.action_structure", self.action_structure,
                 f"must be one of {ACTION_STRUCTURES}")
         require(self.reward_scale_gbit > 0, f"{path}.reward_scale_gbit", self.reward_scale_gbit, "must be > 0")
+        require(self.tms_state in TMS_STATES, f"{path}.tms_state", self.tms_state, f"must be one of {TMS_STATES}")
 
 
 @dataclass

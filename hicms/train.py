@@ -62,7 +62,7 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
     minibatch = int(cfg.algorithm.minibatch_slots)
 
     ckpt_path = run_dir / "checkpoint.pt"
-    rounds_done, updates, history = 0, 0, []
+    rounds_done, updates, history, trained_s = 0, 0, [], 0.0
     if cfg.train.resume and ckpt_path.exists():
         payload = load_checkpoint(ckpt_path, meta)
         learner.load_state_dict(payload["model"])
@@ -70,6 +70,7 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
         torch.set_rng_state(payload["torch_rng"])
         env.restore_episode_seeds(payload["env_seeds"])
         rounds_done, updates = payload["progress"]["rounds"], payload["progress"]["updates"]
+        trained_s = float(payload["progress"].get("train_s", 0.0))  # time of the interrupted session(s)
         history = payload["history"]
     logger = make_logger(cfg, run_dir, exp_name=f"{name}-{cfg.scenario.name}-{cfg.mode.name}-s{cfg.seed}")
 
@@ -103,12 +104,14 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
                     save_checkpoint({
                         "meta": meta, "model": learner.state_dict(), "optimizer": learner.optimizer_state(),
                         "torch_rng": torch.get_rng_state(), "env_seeds": env.episode_seeds,
-                        "progress": {"rounds": rounds_done, "updates": updates}, "history": history,
+                        "progress": {"rounds": rounds_done, "updates": updates,
+                                     "train_s": trained_s + time.perf_counter() - started},
+                        "history": history,
                     }, ckpt_path)
         collector.shutdown()
         if bar is not None:
             bar.close()
-    train_s = time.perf_counter() - started
+    train_s = trained_s + time.perf_counter() - started  # over all sessions of a resumed run
     result = evaluate(cfg, policy=agent.policy, plan=plan, out=cfg.eval.get("out") or run_dir / "eval.json")
     logger.log_scalar("eval/mcr", result["mean"]["mcr"], step=len(history))
     logger.log_scalar("eval/completed", result["mean"]["completed"], step=len(history))

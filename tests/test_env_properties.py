@@ -320,6 +320,24 @@ def run_episode(env: CmsEnv, td: TensorDictBase) -> list[TensorDictBase]:
     return out
 
 
+def test_own_and_mean_tms_state_prepends_the_cs_own_state():
+    """The variant's TMS state is the paper's with the CS's own state (its BMS entity 0) in front."""
+    plan = short_plan("k3", 6)
+    paper = make_env(["scenario=k3", "time.n_slots=6", "env.batch_size=2"], plan=plan)
+    own = make_env(["scenario=k3", "time.n_slots=6", "env.batch_size=2", "env.tms_state=own_and_mean"], plan=plan)
+    check_env_specs(own, seed=1)
+    td_paper, td_own = paper.reset(seed=4), own.reset(seed=4)
+    for _ in range(3):
+        obs_paper, obs_own = td_paper["cs", "tms_observation"], td_own["cs", "tms_observation"]
+        assert obs_own.shape[-1] == obs_paper.shape[-1] + 1
+        assert torch.equal(obs_own[..., 0], td_own["cs", "observation"][..., 0])
+        assert torch.equal(obs_own[..., 1:], obs_paper)
+        td_paper = observation_policy(paper, td_paper)  # the same actions in both: same dynamics
+        for key in (("cs", "action"), ("cs", "tms_action"), ("ncs", "action")):
+            td_own[key] = td_paper[key]
+        td_paper, td_own = paper.step(td_paper)["next"], own.step(td_own)["next"]
+
+
 @pytest.mark.parametrize("structure", ["hierarchical", "flat"])
 def test_reset_with_the_same_seed_repeats_the_episode(structure):
     env = env_for("k2", 8, "burst", structure, batch=2, load=4.0, ncs_storage_gbit=6.0)
@@ -466,6 +484,7 @@ def test_unchecked_actions_skip_the_mask_check():
         ("resources.depth_of_discharge=1.5", "resources.depth_of_discharge"),
         ("env.batch_size=0", "env.batch_size"),
         ("env.action_structure=greedy", "env.action_structure"),
+        ("env.tms_state=median", "env.tms_state"),
     ],
 )
 def test_bad_env_config_raises_config_error_naming_the_key(override, key):

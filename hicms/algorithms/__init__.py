@@ -65,7 +65,10 @@ def build_agent(cfg: Any, env) -> Agent:
 
 def checkpoint_meta(cfg: Any, env) -> dict:
     """What a checkpoint must agree on with the run that loads it."""
-    return {
+    meta = {
         "algorithm": cfg.algorithm.name, "scenario": cfg.scenario.name, "action_structure": env.structure,
         "agents": {g: len(i) for g, i in env.group_index.items()}, "share_params": bool(cfg.algorithm.share_params),
     }
+    if env.structure == "hierarchical":
+        meta["tms_state"] = env.setup.env.tms_state
+    return meta

@@ -82,6 +82,10 @@ class CmsEnv(EnvBase):
         flat = self.n_relays + 2
         return {"cs": flat if self.structure == "flat" else structures.BMS_ACTIONS, "ncs": structures.BMS_ACTIONS}
 
+    def _tms_entities(self) -> int:
+        """TMS entities: [own state,] the mean of the BMS joint state, then one per IDL partner."""
+        return (2 if self.setup.env.tms_state == "own_and_mean" else 1) + self.n_aux
+
     def _entities(self, group: str) -> int:
         return 5 + self.n_aux if (group == "cs" and self.structure == "flat") else 5
 
@@ -98,7 +102,8 @@ class CmsEnv(EnvBase):
             actions = {"action": Categorical(sizes[g], shape=(n,), dtype=torch.long)}
             rewards = {"reward": Unbounded((n, 1), dtype=torch.float32)}
             if g == "cs" and self.structure == "hierarchical":
-                entries["tms_observation"] = Bounded(0.0, 2.0, (n, FEATURES, 1 + self.n_aux), dtype=torch.float32)
+                entries["tms_observation"] = Bounded(0.0, 2.0, (n, FEATURES, self._tms_entities()),
+                                                     dtype=torch.float32)
                 entries["tms_action_mask"] = Binary(n=self.n_aux + 2, shape=(n, self.n_aux + 2), dtype=torch.bool)
                 entries["bms_active"] = Binary(n=1, shape=(n, 1), dtype=torch.bool)
                 actions["tms_action"] = Categorical(self.n_aux + 2, shape=(n,), dtype=torch.long)
@@ -366,7 +371,8 @@ class CmsEnv(EnvBase):
                 mean = obs.sum(-1, keepdim=True) / self._mean_count[None, :, :, None]
                 aux = table.index_select(1, self._obs_index[(g, "aux")]).view(b_size, n_g, FEATURES, -1)
                 tms_mask = self._mask_table[(g, "tms_action_mask")][t]
-                group["tms_observation"] = torch.cat((mean, aux), -1)
+                parts = (obs[..., :1], mean, aux) if self.setup.env.tms_state == "own_and_mean" else (mean, aux)
+                group["tms_observation"] = torch.cat(parts, -1)
                 group["tms_action_mask"] = tms_mask
                 self._masks[(g, "tms_action_mask")] = tms_mask
                 self.full_action_spec[g, "tms_action"].update_mask(tms_mask)
@@ -399,7 +405,7 @@ class CmsEnv(EnvBase):
         for g in GROUPS:
             n = len(self.group_index[g])
             if g == "cs" and self.structure == "hierarchical":
-                out.append(Stage(g, "tms", n, 1 + self.n_aux, self.n_aux + 2, (g, "tms_observation"),
+                out.append(Stage(g, "tms", n, self._tms_entities(), self.n_aux + 2, (g, "tms_observation"),
                                  (g, "tms_action_mask"), (g, "tms_action"), (g, "tms_reward"), None))
             active = (g, "bms_active") if (g == "cs" and self.structure == "hierarchical") else None
             out.append(Stage(g, "bms", n, self._entities(g), sizes[g], (g, "observation"), (g, "action_mask"),

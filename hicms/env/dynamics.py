@@ -246,8 +246,7 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes."""
     batch, n = choice.shape
     t = state["t"].clamp(max=tables.n_slots - 1)
-    holder, key, volume = state["holder"], state["key"], state["volume"]
-    sat = holder  # [B, W]: N on free entries
+    holder, key, volume = state["holder"], state["key"], state["volume"]  # holder N: a free entry
     battery = state["battery_j"]
 
     # per-satellite link decisions ([B, N])
@@ -272,9 +271,9 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     volume64 = volume.double()
     storage64 = state["stored_gbit"]
     sending_ext = torch.cat((sending, no_sat), 1)
-    sent, (sent64,) = in_order_within(sending_ext.gather(1, sat), sat, key, [volume64], [send_limit],
+    sent, (sent64,) = in_order_within(sending_ext.gather(1, holder), holder, key, [volume64], [send_limit],
                                       [torch.where(sending, storage64, 0.0)], n, key_span)
-    downlinked = sent & torch.cat((is_down, no_sat), 1).gather(1, sat)
+    downlinked = sent & torch.cat((is_down, no_sat), 1).gather(1, holder)
     offered = sent ^ downlinked
     sent_gbit = sent64.float()
     down64 = torch.where(is_down, sent64, 0.0)
@@ -282,8 +281,8 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     tx_j = torch.where(sending, sent64 * 1e3 / rate.clamp_min(1e-9).double() * tx_w, 0.0)
 
     # relays: offered missions (from all their senders) in serving order while storage and energy last
-    receiver = receiver_of.gather(1, sat)
-    rx_j_each = volume64 * rx_j_per_gbit.gather(1, sat)
+    receiver = receiver_of.gather(1, holder)
+    rx_j_each = volume64 * rx_j_per_gbit.gather(1, holder)
     free_gbit = tables.storage_max.double() - storage64 + down64
     rx_budget = (battery - tables.nominal_j - tx_j - tables.battery_min).clamp_min(0.0)
     # what each relay is offered, from its senders' totals ([B, N] scatters instead of buffer-wide ones)
@@ -294,7 +293,7 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     accepted, (_, rx_j) = in_order_within(offered, receiver, key, [volume64, rx_j_each], [free_gbit, rx_budget],
                                           totals, n, key_span)
     rejected = offered ^ accepted
-    rejected_gbit = per_satellite(volume, torch.where(rejected, sat, n), n)
+    rejected_gbit = per_satellite(volume, torch.where(rejected, holder, n), n)
 
     # what the downlinks completed: counters from the (few) downlinked entries only
     origin = state["origin"]
