@@ -64,6 +64,22 @@ def run_episodes(env: CmsEnv, policy, deterministic: bool) -> dict[str, Any]:
     return {"episodes": episodes, **summary}
 
 
+def load_policy(cfg: Any, env: CmsEnv):
+    """The policy of ``cfg.algorithm`` on ``env``: a rule, or a learned one from ``cfg.checkpoint``."""
+    name = check_algorithm(cfg)
+    agent = build_agent(cfg, env)
+    if name in LEARNED:
+        if cfg.get("checkpoint") is None:
+            raise ConfigError(f"algorithm={name} is learned: evaluation needs checkpoint=PATH "
+                              "(a checkpoint.pt written by hicms.train)")
+        payload = load_checkpoint(cfg.checkpoint, checkpoint_meta(cfg, env))
+        try:
+            agent.learner.load_state_dict(payload["model"])
+        except RuntimeError as err:
+            raise CheckpointError(f"checkpoint={cfg.checkpoint!r}: weights do not fit this model ({err})") from err
+    return agent.policy
+
+
 def evaluate(cfg: Any, policy=None, plan: ContactPlan | None = None, out: str | Path | None = None
              ) -> dict[str, Any]:
     """Evaluate ``cfg.algorithm`` (its checkpoint for learned ones, unless ``policy`` is given)."""
@@ -71,17 +87,7 @@ def evaluate(cfg: Any, policy=None, plan: ContactPlan | None = None, out: str | 
     name = check_algorithm(cfg)
     env = make_eval_env(cfg, plan)
     if policy is None:
-        agent = build_agent(cfg, env)
-        if name in LEARNED:
-            if cfg.get("checkpoint") is None:
-                raise ConfigError(f"algorithm={name} is learned: evaluation needs checkpoint=PATH "
-                                  "(a checkpoint.pt written by hicms.train)")
-            payload = load_checkpoint(cfg.checkpoint, checkpoint_meta(cfg, env))
-            try:
-                agent.learner.load_state_dict(payload["model"])
-            except RuntimeError as err:
-                raise CheckpointError(f"checkpoint={cfg.checkpoint!r}: weights do not fit this model ({err})") from err
-        policy = agent.policy
+        policy = load_policy(cfg, env)
     result = {"algorithm": name, "scenario": cfg.scenario.name, "mode": cfg.mode.name, "seed": int(cfg.seed),
               **run_episodes(env, policy, bool(cfg.eval.deterministic))}
     target = out if out is not None else cfg.eval.get("out")

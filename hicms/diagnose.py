@@ -1,0 +1,116 @@
+"""Where a policy sends missions: action shares per group and stage, and how often CSs use an IDL.
+
+Runs the evaluation episodes of ``python -m hicms.evaluate`` (same draws, same sampling) and counts, per
+decision stage, the share of each kind of action (downlink, ISL, IDL, hold, and for the TMS: own domain, IDL,
+hold), and for CSs with an IDL feasible, the share that took it with and without a station in view. This is
+how docs/RESULTS.md shows that HICMS's TMS stops using IDLs while ICMS keeps using them.
+
+    python -m hicms.diagnose algorithm=hicms checkpoint=outputs/main/hicms/checkpoint.pt eval.episodes=2 \
+        eval.out=diagnosis.json
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import hydra
+import torch
+from omegaconf import DictConfig
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from hicms.config import apply_runtime
+from hicms.env.cms_env import GROUPS, CmsEnv
+from hicms.env.structures import BMS_ACTIONS
+from hicms.evaluate import load_policy, make_eval_env, write_json
+
+
+def action_kinds(env: CmsEnv, group: str, name: str) -> list[str]:
+    """The kind of every action index of one stage."""
+    a = env.n_aux
+    if name == "tms_action":
+        return ["own domain"] + ["IDL"] * a + ["hold"]
+    if group == "cs" and env.structure == "flat":
+        return ["downlink"] + ["ISL"] * 4 + ["IDL"] * a + ["hold"]
+    return ["downlink"] + ["ISL"] * (BMS_ACTIONS - 2) + ["hold"]
+
+
+def cs_idl_choice(env: CmsEnv, td) -> torch.Tensor | None:
+    """[B, n_cs] bool: the CS sends over an IDL this slot (None where the structure has no IDL)."""
+    a = env.n_aux
+    if env.structure == "hierarchical":
+        tms = td["cs", "tms_action"]
+        return (tms >= 1) & (tms <= a)
+    if env.structure == "flat":
+        act = td["cs", "action"]
+        return (act >= 5) & (act < 5 + a)
+    return None
+
+
+def diagnose(cfg: Any) -> dict[str, Any]:
+    apply_runtime(cfg)
+    env = make_eval_env(cfg)
+    policy = load_policy(cfg, env)
+    stages = [(g, "action") for g in GROUPS]
+    if env.structure == "hierarchical":
+        stages.append(("cs", "tms_action"))
+    counts = {key: torch.zeros(len(action_kinds(env, *key)), dtype=torch.long) for key in stages}
+    idl = torch.zeros(2, 2, dtype=torch.long)  # [station in view, took the IDL], CSs with an IDL feasible
+    cs = env.group_index["cs"]
+    exploration = ExplorationType.DETERMINISTIC if cfg.eval.deterministic else ExplorationType.RANDOM
+    with torch.no_grad(), set_exploration_type(exploration):
+        td = env.reset()
+        for _ in range(env.plan.n_slots):
+            td = policy(td)
+            for key in stages:
+                counts[key] += torch.bincount(td[key].flatten().cpu(), minlength=len(counts[key]))
+            took = cs_idl_choice(env, td)
+            if took is not None:
+                slot = env.state["t"].clamp(max=env.plan.n_slots - 1)
+                feasible = env.tables.feasible[slot][:, cs]  # [B, n_cs, L + 2]
+                in_view = feasible[..., 0]
+                idl_ok = feasible[..., 5 : 5 + env.n_aux].any(-1)
+                for view in (0, 1):
+                    sel = idl_ok & (in_view == bool(view))
+                    idl[view, 0] += int((sel & ~took).sum())
+                    idl[view, 1] += int((sel & took).sum())
+            td = env.step(td)["next"]
+    shares = {}
+    for (group, name), count in counts.items():
+        kinds = action_kinds(env, group, name)
+        total = max(int(count.sum()), 1)
+        by_kind: dict[str, float] = {}
+        for kind, c in zip(kinds, count.tolist(), strict=True):
+            by_kind[kind] = by_kind.get(kind, 0.0) + c / total
+        stage = "tms" if name == "tms_action" else ("flat" if env.structure == "flat" and group == "cs" else "bms")
+        shares[f"{group}/{stage}"] = by_kind
+    idl_use = None
+    if env.structure in ("hierarchical", "flat"):
+        idl_use = {view: {"idl_share": int(idl[v, 1]) / max(int(idl[v].sum()), 1), "decisions": int(idl[v].sum())}
+                   for v, view in enumerate(("no_station_in_view", "station_in_view"))}
+    metrics = td["metrics"]
+    return {"algorithm": cfg.algorithm.name, "scenario": cfg.scenario.name, "mode": cfg.mode.name,
+            "episodes": env.batch_size[0], "completed": metrics["completed"].tolist(),
+            "mcr": metrics["mcr"].tolist(), "action_shares": shares, "cs_idl_use_when_feasible": idl_use}
+
+
+@hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    if cfg.checkpoint is not None:
+        cfg.checkpoint = hydra.utils.to_absolute_path(cfg.checkpoint)
+    result = diagnose(cfg)
+    print(f"{result['algorithm']} on {result['scenario']} ({result['mode']}), {result['episodes']} episodes, "
+          f"completed {result['completed']}")
+    for stage, shares in result["action_shares"].items():
+        print(f"  {stage:9s} " + ", ".join(f"{k} {v:.3f}" for k, v in shares.items()))
+    if result["cs_idl_use_when_feasible"] is not None:
+        for view, row in result["cs_idl_use_when_feasible"].items():
+            print(f"  CS takes an IDL when one is feasible, {view.replace('_', ' ')}: {row['idl_share']:.3f} "
+                  f"of {row['decisions']} decisions")
+    if cfg.eval.out is not None:
+        out = hydra.utils.to_absolute_path(cfg.eval.out)
+        write_json(result, out)
+        print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
