@@ -113,6 +113,9 @@ env:
   # the CS's TMS state (hierarchical only): mean (the paper: mean of the BMS joint state, then the IDL
   # partners) or own_and_mean (the CS's own state first: see docs/RESULTS.md on why HICMS stops using IDLs)
   tms_state: mean
+  # individual (the paper: each agent's Pr - Pe) or team (every agent: the scenario's delivered minus rejected
+  # volume per satellite, beyond the paper)
+  reward: individual
 
 train:
   # scenarios simulated side by side per rollout; episodes are counted over all of them

@@ -441,6 +441,7 @@ ACTION_STRUCTURES = ("hierarchical", "independent", "direct", "flat")
 
 
 TMS_STATES = ("mean", "own_and_mean")
+REWARDS = ("individual", "team")
 
 
 @dataclass
@@ -453,6 +454,9 @@ class EnvConfig:
     # the CS's TMS state: "mean" (the paper: mean of the BMS joint state, then the IDL partners) or
     # "own_and_mean" (the CS's own state first, so the TMS sees whether it can downlink itself)
     tms_state: str = "mean"
+    # "individual" (the paper: each agent's own Pr - Pe) or "team" (every agent gets the scenario's delivered
+    # minus rejected volume per satellite: a shared reward that charges each agent for congestion it causes)
+    reward: str = "individual"
 
     def validate(self, path: str) -> None:
         require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")
@@ -460,6 +464,7 @@ class EnvConfig:
                 f"must be one of {ACTION_STRUCTURES}")
         require(self.reward_scale_gbit > 0, f"{path}.reward_scale_gbit", self.reward_scale_gbit, "must be > 0")
         require(self.tms_state in TMS_STATES, f"{path}.tms_state", self.tms_state, f"must be one of {TMS_STATES}")
+        require(self.reward in REWARDS, f"{path}.reward", self.reward, f"must be one of {REWARDS}")
 
 
 @dataclass

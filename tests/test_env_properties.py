@@ -485,6 +485,7 @@ def test_unchecked_actions_skip_the_mask_check():
         ("env.batch_size=0", "env.batch_size"),
         ("env.action_structure=greedy", "env.action_structure"),
         ("env.tms_state=median", "env.tms_state"),
+        ("env.reward=greedy", "env.reward"),
     ],
 )
 def test_bad_env_config_raises_config_error_naming_the_key(override, key):
@@ -525,3 +526,27 @@ def test_script_missions_rejects_bad_missions(hier_env):
     ):
         with pytest.raises(ValueError, match="must lie in"):
             env.script_missions([bad, bad])
+
+
+def test_team_reward_is_the_delivered_volume_per_satellite_shared_by_all():
+    """Direct-only (no relay, so nothing is rejected): the team reward summed over the episode is the
+    delivered volume / (N x scale), the same for every agent."""
+    plan = short_plan("k2", 12)
+    env = make_env(["scenario=k2", "time.n_slots=12", "algorithm=ncms", "env.batch_size=2", "env.reward=team"],
+                   plan=plan)
+    volume = {}  # Mode 1: common missions only, one volume per origin domain
+    for c in env.classes:
+        if not c.burst:
+            assert volume.setdefault(c.domain, c.volume_gbit) == c.volume_gbit
+    per_domain = torch.tensor([volume[k] for k in range(env.plan.n_domains)], dtype=torch.float64)
+    td = env.reset(seed=2)
+    total = torch.zeros(2, dtype=torch.float64)
+    for _ in range(12):
+        td = env.step(observation_policy(env, td))["next"]
+        rewards = torch.cat((td["cs", "reward"], td["ncs", "reward"]), 1)[..., 0]
+        assert torch.equal(rewards, rewards[:, :1].expand_as(rewards)), "agents got different team rewards"
+        assert bool((rewards.abs() < 2).all()), "no clipping expected at this load"
+        total += rewards[:, 0].double()
+    delivered = (td["metrics", "completed_by_origin"].double() * per_domain).sum(-1)
+    expected = delivered / (env.plan.n_sats * env.setup.env.reward_scale_gbit)
+    assert torch.allclose(total, expected, rtol=1e-5)

@@ -247,7 +247,11 @@ class CmsEnv(EnvBase):
         out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas, self._key_span)
         dynamics.collect(self._state, self._arrivals, self.tables, self._counters)
         scale = self.setup.env.reward_scale_gbit
-        reward = ((out["downlinked_gbit"] + out["origin_credit_gbit"] - out["rejected_gbit"]) / scale).clamp(-2, 2)
+        if self.setup.env.reward == "team":
+            team = (out["downlinked_gbit"].sum(1) - out["rejected_gbit"].sum(1)) / self.plan.n_sats
+            reward = (team[:, None] / scale).clamp(-2, 2).expand(-1, self.plan.n_sats)
+        else:
+            reward = ((out["downlinked_gbit"] + out["origin_credit_gbit"] - out["rejected_gbit"]) / scale).clamp(-2, 2)
         result = self._observe(bms_active=bms_active)
         for g in GROUPS:
             r = reward[:, self.group_index[g]].float()[..., None]
