@@ -16,12 +16,11 @@ from typing import Any
 import hydra
 import torch
 from omegaconf import DictConfig
-from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from hicms.config import apply_runtime
 from hicms.env.cms_env import GROUPS, CmsEnv
 from hicms.env.structures import BMS_ACTIONS
-from hicms.evaluate import load_policy, make_eval_env, write_json
+from hicms.evaluate import load_policy, make_eval_env, run_episodes, write_json
 
 
 def action_kinds(env: CmsEnv, group: str, name: str) -> list[str]:
@@ -56,24 +55,22 @@ def diagnose(cfg: Any) -> dict[str, Any]:
     counts = {key: torch.zeros(len(action_kinds(env, *key)), dtype=torch.long) for key in stages}
     idl = torch.zeros(2, 2, dtype=torch.long)  # [station in view, took the IDL], CSs with an IDL feasible
     cs = env.group_index["cs"]
-    exploration = ExplorationType.DETERMINISTIC if cfg.eval.deterministic else ExplorationType.RANDOM
-    with torch.no_grad(), set_exploration_type(exploration):
-        td = env.reset()
-        for _ in range(env.plan.n_slots):
-            td = policy(td)
-            for key in stages:
-                counts[key] += torch.bincount(td[key].flatten().cpu(), minlength=len(counts[key]))
-            took = cs_idl_choice(env, td)
-            if took is not None:
-                slot = env.state["t"].clamp(max=env.plan.n_slots - 1)
-                feasible = env.tables.feasible[slot][:, cs]  # [B, n_cs, L + 2]
-                in_view = feasible[..., 0]
-                idl_ok = feasible[..., 5 : 5 + env.n_aux].any(-1)
-                for view in (0, 1):
-                    sel = idl_ok & (in_view == bool(view))
-                    idl[view, 0] += int((sel & ~took).sum())
-                    idl[view, 1] += int((sel & took).sum())
-            td = env.step(td)["next"]
+
+    def count(td) -> None:
+        for key in stages:
+            counts[key] += torch.bincount(td[key].flatten().cpu(), minlength=len(counts[key]))
+        took = cs_idl_choice(env, td)
+        if took is not None:
+            slot = env.state["t"].clamp(max=env.plan.n_slots - 1)
+            feasible = env.tables.feasible[slot][:, cs]  # [B, n_cs, L + 2]
+            in_view = feasible[..., 0]
+            idl_ok = feasible[..., 5 : 5 + env.n_aux].any(-1)
+            for view in (0, 1):
+                sel = idl_ok & (in_view == bool(view))
+                idl[view, 0] += int((sel & ~took).sum())
+                idl[view, 1] += int((sel & took).sum())
+
+    result = run_episodes(env, policy, bool(cfg.eval.deterministic), on_decision=count, seed=int(cfg.eval.seed))
     shares = {}
     for (group, name), count in counts.items():
         kinds = action_kinds(env, group, name)
@@ -87,10 +84,10 @@ def diagnose(cfg: Any) -> dict[str, Any]:
     if env.structure in ("hierarchical", "flat"):
         idl_use = {view: {"idl_share": int(idl[v, 1]) / max(int(idl[v].sum()), 1), "decisions": int(idl[v].sum())}
                    for v, view in enumerate(("no_station_in_view", "station_in_view"))}
-    metrics = td["metrics"]
+    episodes = result["episodes"]
     return {"algorithm": cfg.algorithm.name, "scenario": cfg.scenario.name, "mode": cfg.mode.name,
-            "episodes": env.batch_size[0], "completed": metrics["completed"].tolist(),
-            "mcr": metrics["mcr"].tolist(), "action_shares": shares, "cs_idl_use_when_feasible": idl_use}
+            "episodes": len(episodes), "completed": [e["completed"] for e in episodes],
+            "mcr": [e["mcr"] for e in episodes], "action_shares": shares, "cs_idl_use_when_feasible": idl_use}
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")

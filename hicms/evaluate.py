@@ -33,14 +33,22 @@ def make_eval_env(cfg: Any, plan: ContactPlan | None = None) -> CmsEnv:
     return env_from_config(cfg, plan=plan, batch_size=episodes, seed=int(cfg.eval.seed))
 
 
-def run_episodes(env: CmsEnv, policy, deterministic: bool) -> dict[str, Any]:
-    """One episode per batch entry; per-episode results and their means and 95 % intervals."""
+def run_episodes(env: CmsEnv, policy, deterministic: bool, on_decision=None, seed: int | None = None
+                 ) -> dict[str, Any]:
+    """One episode per batch entry; per-episode results and their means and 95 % intervals.
+    ``on_decision(td)``, if given, sees every slot's decisions before the env applies them (hicms.diagnose);
+    ``seed``, if given, seeds torch's generator first, so that sampled actions repeat run to run."""
+    if seed is not None:
+        torch.manual_seed(seed)
     exploration = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
     with torch.no_grad(), set_exploration_type(exploration):
         td = env.reset()
         seeds = env.episode_seeds
         for _ in range(env.plan.n_slots):
-            td = env.step(policy(td))["next"]
+            td = policy(td)
+            if on_decision is not None:
+                on_decision(td)
+            td = env.step(td)["next"]
     metrics = td["metrics"]
     names = env.plan.domain_names
     episodes = []
@@ -86,10 +94,14 @@ def evaluate(cfg: Any, policy=None, plan: ContactPlan | None = None, out: str | 
     apply_runtime(cfg)
     name = check_algorithm(cfg)
     env = make_eval_env(cfg, plan)
+    # a standalone evaluation seeds its sampling with eval.seed; one that ends a training (``policy`` given)
+    # goes on from the training's generator, which the training seed already fixes
+    seed = None
     if policy is None:
         policy = load_policy(cfg, env)
+        seed = int(cfg.eval.seed)
     result = {"algorithm": name, "scenario": cfg.scenario.name, "mode": cfg.mode.name, "seed": int(cfg.seed),
-              **run_episodes(env, policy, bool(cfg.eval.deterministic))}
+              **run_episodes(env, policy, bool(cfg.eval.deterministic), seed=seed)}
     target = out if out is not None else cfg.eval.get("out")
     if target is not None:
         write_json(result, target)

@@ -34,3 +34,13 @@ def test_uniform_random_takes_feasible_idls_and_never_infeasible_ones():
 def test_a_learned_algorithm_without_checkpoint_is_refused():
     with pytest.raises(ConfigError, match="checkpoint"):
         diagnose(compose([*SHORT, "algorithm=hicms"]))
+
+
+def test_a_standalone_evaluation_repeats_its_sampled_actions():
+    """BTS samples its actions: two standalone evaluations must still give the same episodes."""
+    from hicms.evaluate import evaluate
+
+    cfg = compose([*SHORT, "algorithm=bts"])
+    first, second = evaluate(cfg), evaluate(cfg)
+    assert first["episodes"] == second["episodes"]
+    assert diagnose(cfg)["action_shares"] == diagnose(cfg)["action_shares"]

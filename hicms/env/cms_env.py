@@ -322,7 +322,6 @@ class CmsEnv(EnvBase):
         count = state["stored_count"]
         storage = state["stored_gbit"].float()
         mean_remaining = (state["deadline_sum"] - state["t"][:, None] * count) / count.clamp_min(1)
-        self._stored = count.sum(1)
         energy = state["battery_j"] / (tables.battery_min + tables.nominal_j)
         feats = torch.stack(
             (storage / tables.storage_max, energy.float(), tables.sgl_mean_rate_mbps[t] / tables.sgl_ref_rate_mbps,
@@ -359,8 +358,8 @@ class CmsEnv(EnvBase):
     def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
         b_size = self.batch_size[0]
         feats = self._satellite_state()  # [B, N, 4]
-        table = torch.cat((feats.transpose(1, 2), torch.zeros_like(feats[:, :1]).transpose(1, 2)), 2)
-        table = table.reshape(b_size, -1)  # [B, 4 x (N + 1)], the last column of each feature zero
+        # [B, 4 x (N + 1)]: feature-major, with a zero column N per feature for absent relays
+        table = torch.nn.functional.pad(feats.transpose(1, 2), (0, 1)).reshape(b_size, -1)
         t = self._state["t"].clamp(max=self.plan.n_slots - 1)
         out = TensorDict({}, batch_size=[b_size], device=self.device)
         self._masks = {}
@@ -388,7 +387,7 @@ class CmsEnv(EnvBase):
 
     def _metrics(self) -> TensorDict:
         c = self._counters
-        stored = self._stored  # counted from the buffer by _satellite_state
+        stored = self._state["stored_count"].sum(1)
         matrix = c["completed_matrix"]
         by_deliverer = matrix.sum(2)
         cm_from = (matrix * self.tables.domain_is_cm[None, None, :]).sum(2)

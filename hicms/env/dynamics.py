@@ -208,10 +208,10 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     for name, value in (("origin", origin), ("cls", cls), ("deadline", deadline), ("key", key),
                         ("volume", volume)):
         state[name].scatter_(1, pos, value)
-    holder.scatter_(1, pos, torch.where(accept, origin, n))
+    into = torch.where(accept, origin, n)  # the new holder, and the satellite the arrival adds to
+    holder.scatter_(1, pos, into)
     holder[:, width] = n
     state["volume"][:, width] = 0.0
-    into = torch.where(accept, origin, n)
     for name, values in (("stored_gbit", volume.double()), ("stored_count", accept.long()), ("deadline_sum", deadline)):
         added = torch.zeros(batch, n + 1, dtype=values.dtype, device=t.device).scatter_add_(1, into, values)
         state[name] = state[name] + added[:, :n]
@@ -307,9 +307,9 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     k = tables.domain_is_cm.shape[0]
     pair = row * (k * k) + tables.sat_domain[d_holder] * k + tables.sat_domain[d_origin]
     matrix = torch.bincount(pair, minlength=batch * k * k).view(batch, k, k)
-    burst = tables.class_burst[state["cls"][row, col]].long()
+    burst = tables.class_burst[state["cls"][row, col]]
     completed = torch.bincount(row, minlength=batch)
-    completed_burst = torch.bincount(row, weights=burst, minlength=batch).long() if row.numel() else completed * 0
+    completed_burst = torch.bincount(row[burst], minlength=batch)
     counters["completed_matrix"] += matrix
     counters["completed"] += completed
     counters["completed_burst"] += completed_burst
