@@ -2,7 +2,7 @@
 
 Agent-steps = batch size x satellites, per slot. K = 3 (138 satellites, the 216-slot plan) at B = 1, 16, 64;
 the mega scenario (5,046 satellites) at B = 1 over a short plan whose mission totals are scaled to its length,
-so each slot carries the paper's load. The policy is a masked-uniform sampler (argmax of uniform noise on the
+so each slot carries the paper's load. The policy is a masked-uniform sampler (inverse-CDF draw among the
 feasible actions, per action key); ``env.check_actions=false`` as in training; two intra-op threads.
 Each configuration is timed ``--repeats`` times and the best repeat is reported (the machine is shared:
 the spread between repeats is printed so that noise is visible). Target: >= 1,000,000 agent-steps/s for K = 3
@@ -30,16 +30,19 @@ PAPER_SLOTS = 216
 
 
 def masked_uniform_policy(env: CmsEnv):
-    """For every action key: argmax of uniform noise in [1, 2) on feasible entries, 0 on masked ones."""
+    """For every action key, a uniform draw among the feasible actions by inverse CDF: r uniform in
+    [1, number feasible], the action is the first whose running count of feasible actions reaches r (one
+    random number per agent; about twice as fast as an argmax of uniform noise over the masked actions)."""
     keys = [("cs", "action"), ("ncs", "action")]
     if env.structure == "hierarchical":
         keys.append(("cs", "tms_action"))
 
     def policy(td: TensorDictBase) -> TensorDictBase:
         for group, name in keys:
-            mask = td[group, f"{name}_mask"]
-            noise = torch.rand(mask.shape, device=mask.device) + 1.0
-            td[group, name] = (noise * mask).argmax(-1)
+            feasible = td[group, f"{name}_mask"].cumsum(-1, dtype=torch.int32)
+            draw = torch.rand(feasible.shape[:-1] + (1,), device=feasible.device)
+            rank = (draw * feasible[..., -1:]).int() + 1
+            td[group, name] = torch.searchsorted(feasible, rank)[..., 0]
         return td
 
     return policy

@@ -212,7 +212,8 @@ class CmsEnv(EnvBase):
             dev_mask = mask.to(self.device)
             self._state[dev_mask] = fresh[dev_mask]
         self._reset_counters(mask.to(self.device))
-        dynamics.collect(self._state, self._arrivals, self.tables, self._counters, rows=mask.to(self.device))
+        self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters,
+                                      rows=mask.to(self.device))
         out = self._observe(bms_active=None)
         done = torch.zeros(b_size, 1, dtype=torch.bool, device=self.device)
         self._write_done(out, done)
@@ -244,8 +245,10 @@ class CmsEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         choice, bms_active = self._choices(tensordict)
-        out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas, self._key_span)
-        dynamics.collect(self._state, self._arrivals, self.tables, self._counters)
+        out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas, self._key_span,
+                                 used=self._used)
+        self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters,
+                                      used=out["used_width"])
         scale = self.setup.env.reward_scale_gbit
         if self.setup.env.reward == "team":
             team = (out["downlinked_gbit"].sum(1) - out["rejected_gbit"].sum(1)) / self.plan.n_sats
@@ -429,6 +432,11 @@ class CmsEnv(EnvBase):
     def state(self) -> TensorDict:
         """The live simulator state (buffers, battery, slot); read-only by convention."""
         return self._state
+
+    @property
+    def used_columns(self) -> int:
+        """The bound the next step narrows the mission buffer to: every column from here on is free."""
+        return self._used
 
 
 def make_env(overrides: list[str] | None = None, cfg: Any = None, plan: ContactPlan | None = None,

@@ -19,6 +19,9 @@ Rules fixed here (docs/model.md explains them):
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
 import torch
 from tensordict import TensorDict
 
@@ -36,6 +39,16 @@ def segmented_cumsum(values: torch.Tensor, groups: torch.Tensor, n_groups: int) 
     return total - (total - values).gather(1, start)
 
 
+def at_entries(x: torch.Tensor, row: torch.Tensor, col: torch.Tensor) -> torch.Tensor:
+    """``x[row, col]`` for a 2-D ``x`` with contiguous rows, e.g. a state buffer narrowed to its used columns:
+    one index_select over its storage (advanced indexing, and ``take`` on a strided view, are several times
+    slower on CPU)."""
+    if x.stride(1) != 1:
+        return x[row, col]
+    span = (x.shape[0] - 1) * x.stride(0) + x.shape[1] if x.numel() else 0
+    return x.as_strided((span,), (1,)).index_select(0, row * x.stride(0) + col)
+
+
 def per_satellite(values: torch.Tensor, index: torch.Tensor, n_sats: int) -> torch.Tensor:
     """Sum [B, W] values into [B, N] by satellite index; index N collects what belongs to no satellite."""
     out = torch.zeros(values.shape[0], n_sats + 1, dtype=values.dtype, device=values.device)
@@ -45,14 +58,42 @@ def per_satellite(values: torch.Tensor, index: torch.Tensor, n_sats: int) -> tor
 UNITS = 1e9  # admission sums in integer units: bits per Gbit, nanojoules per joule
 
 
-def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, amounts: list[torch.Tensor],
+def sort_order(keys: torch.Tensor, key_bound: int) -> torch.Tensor:
+    """The permutation that sorts 1-D ``keys`` (unique, in [0, key_bound)) ascending.
+
+    On CPU, numpy's vectorized sort of the keys alone is about twice as fast as ``torch.sort``, which also
+    tracks indices; each entry's position rides in the low bits of its key and comes back from the sorted
+    values (docs/performance.md). Elsewhere, and where the packed key would not fit 63 bits, ``torch.sort``.
+    """
+    shift = max(int(keys.numel() - 1).bit_length(), 1)
+    if keys.device.type != "cpu" or key_bound.bit_length() + shift > 63:
+        return torch.sort(keys, stable=True).indices
+    positions = torch.arange(keys.numel(), dtype=torch.long)
+    packed = (keys << shift) | positions
+    return torch.from_numpy(np.sort(packed.numpy())) & ((1 << shift) - 1)
+
+
+@dataclasses.dataclass
+class Cost:
+    """A per-entry cost [B, W] (Gbit or J) for ``in_order_within``: ``value``, times ``table.gather(1, index)``
+    when a per-satellite rate table applies; ``units``, if given, the same cost in integer units (stored with
+    the entry, so the step need not round it). Evaluated at the tight entries only."""
+
+    value: torch.Tensor
+    units: torch.Tensor | None = None
+    table: torch.Tensor | None = None
+    index: torch.Tensor | None = None
+
+
+def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, amounts: list[Cost],
                     limit: list[torch.Tensor], totals: list[torch.Tensor], n_sats: int,
                     key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """Which entries fit, in serving order within each group, under every per-group budget.
 
     Only entries where ``part`` [B, W] is True take part; ``group`` [B, W] is a satellite index (< N where
     ``part``, N allowed elsewhere); ``key`` [B, W] each entry's serving rank (unique within a scenario,
-    < ``key_span``); ``amounts`` are [B, W] float64 costs (Gbit or J), ``limit`` the matching [B, N] budgets
+    < ``key_span``); ``amounts`` the entries' costs (float64 values, see ``Cost``), ``limit`` the matching
+    [B, N] budgets
     and ``totals`` each amount's [B, N] sum over the participants (the caller has them from per-satellite
     quantities, which saves a scatter over the buffer). Returns the bool [B, W] mask (a prefix of each
     group's serving order) and, per amount, the [B, N] sum over the entries that fit.
@@ -70,38 +111,44 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     tight = over.gather(1, group) & part
     fits = part ^ tight
     sums = [torch.where(over[:, :n_sats], 0.0, total) for total in totals]
-    flat = tight.view(-1).nonzero().squeeze(1)
-    if flat.numel() == 0:
+    row, col = tight.nonzero(as_tuple=True)
+    if row.numel() == 0:
         return fits, sums
-    # one flat sort of the tight entries by (scenario, group, rank); int32 keys whenever the packed key fits
-    segments = batch * (n_sats + 1)
-    dtype = torch.int32 if segments * key_span < 2**31 else torch.int64
-    segment = flat // width * (n_sats + 1) + group.view(-1)[flat]
-    sorted_key, order = torch.sort((segment * key_span + key.view(-1)[flat]).to(dtype), stable=True)
-    flat = flat[order]
-    segment = (sorted_key // key_span).long()
+    # one flat sort of the tight entries by (scenario, group, rank)
+    segs = n_sats + 1
+    segments = batch * segs
+    segment = row * segs + at_entries(group, row, col)
+    order = sort_order(segment * key_span + at_entries(key, row, col), segments * key_span)
+    row, col, segment = (x.index_select(0, order) for x in (row, col, segment))
+    # per segment, the running total before its first entry, so that a prefix fits where the inclusive
+    # running total stays within that plus the budget (one lookup per entry in a small per-segment table)
     per_segment = torch.bincount(segment, minlength=segments)
-    start = (per_segment.cumsum(0) - per_segment)[segment]
-    ok = torch.ones_like(flat, dtype=torch.bool)
+    first = (per_segment.cumsum(0) - per_segment).clamp(max=row.numel() - 1)
+    ok = torch.ones_like(row, dtype=torch.bool)
     picked = []
-    for amount, budget in zip(amounts, limit, strict=True):
-        value = amount.reshape(-1)[flat]
-        units = (value * UNITS).round().long()
+    for cost, budget in zip(amounts, limit, strict=True):
+        value = at_entries(cost.value, row, col)
+        if cost.table is not None:
+            value = value * cost.table.view(-1).index_select(0, row * segs + at_entries(cost.index, row, col))
+        units = (value * UNITS).round().long() if cost.units is None else at_entries(cost.units, row, col)
         running = units.cumsum(0)
-        cum = running - (running - units)[start]
-        cap = torch.cat((budget, torch.zeros_like(budget[:, :1])), 1).reshape(-1)
-        ok &= cum <= (cap * UNITS).floor().long()[segment]
+        cap = (torch.cat((budget, torch.zeros_like(budget[:, :1])), 1).view(-1) * UNITS).floor().long()
+        threshold = cap + running.index_select(0, first) - units.index_select(0, first)
+        ok &= running <= threshold.index_select(0, segment)
         picked.append(value)
-    fits.view(-1)[flat] = ok  # tight entries are False in ``fits`` so far
+    flat = row * width + col
+    fits.view(-1).index_put_((flat,), ok)  # tight entries are False in ``fits`` so far
     for total, value in zip(sums, picked, strict=True):
         fitted = torch.zeros(segments, dtype=total.dtype, device=device).index_add_(0, segment, value * ok)
-        total += fitted.view(batch, n_sats + 1)[:, :n_sats]
+        total += fitted.view(batch, segs)[:, :n_sats]
     return fits, sums
 
 
 def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> TensorDict:
     """Empty buffers; ``width`` W + 1 entries, the last one a scratch slot that always stays free.
-    ``volume`` (Gbit, 0 on free entries) duplicates ``class_volume[cls]`` so the step need not look it up;
+    ``volume`` (Gbit, float64, 0 on free entries) duplicates ``class_volume[cls]`` so the step need not look
+    it up, in the precision of the per-satellite sums, and ``units`` the same volume in whole bits for the
+    exact admission sums (left as it is on free entries, which never take part);
     ``stored_gbit``, ``stored_count`` and ``deadline_sum`` [B, N] are each satellite's stored volume, mission
     count and sum of deadlines, kept current by the step and by collection so that neither collection nor
     the observation rescans the buffer."""
@@ -115,7 +162,8 @@ def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> Tens
             "cls": torch.zeros(batch, width + 1, **long),
             "deadline": torch.zeros(batch, width + 1, **long),
             "key": torch.zeros(batch, width + 1, **long),
-            "volume": torch.zeros(batch, width + 1, dtype=torch.float32, device=device),
+            "volume": torch.zeros(batch, width + 1, dtype=torch.float64, device=device),
+            "units": torch.zeros(batch, width + 1, **long),
             "stored_gbit": torch.zeros(batch, n_sats, dtype=torch.float64, device=device),
             "stored_count": torch.zeros(batch, n_sats, **long),
             "deadline_sum": torch.zeros(batch, n_sats, **long),
@@ -125,20 +173,30 @@ def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> Tens
     )
 
 
-BUFFERS = ("holder", "origin", "cls", "deadline", "key", "volume")
+BUFFERS = ("holder", "origin", "cls", "deadline", "key", "volume", "units")
 
 
 
 
-def occupancy(state: TensorDict, n_sats: int) -> None:
+def used_width(holder: torch.Tensor, n_sats: int) -> int:
+    """One past the last buffer column that holds a mission in any scenario (at least 1): every column from
+    there on is free, so the step's buffer-wide ops need not look at it. Collection fills the lowest free
+    columns, which keeps this well below the buffer's worst-case width for most of an episode."""
+    live = (holder[:, :-1] < n_sats).any(0).nonzero()
+    return int(live[-1]) + 1 if live.numel() else 1
+
+
+def occupancy(state: TensorDict, n_sats: int, used: int | None = None) -> None:
     """Per-satellite stored volume (eq. Storage's B^t, float64), mission count and deadline sum (exact
-    integers), from the buffer: one scatter each."""
-    index = state["holder"]
+    integers), from the buffer's first ``used`` columns (all of it by default): one scatter each."""
+    used = state["holder"].shape[1] if used is None else used
+    index = state["holder"][:, :used]
     batch, width = index.shape
     zeros = dict(device=index.device)
-    one = torch.ones(1, dtype=torch.long, **zeros).expand(batch, width)
-    for name, values, dtype in (("stored_gbit", state["volume"].double(), torch.float64),
-                                ("stored_count", one, torch.long), ("deadline_sum", state["deadline"], torch.long)):
+    one = torch.ones(batch, width, dtype=torch.long, **zeros)  # an expanded source makes scatter_add slow
+    for name, values, dtype in (("stored_gbit", state["volume"][:, :used], torch.float64),
+                                ("stored_count", one, torch.long),
+                                ("deadline_sum", state["deadline"][:, :used], torch.long)):
         out = torch.zeros(batch, n_sats + 1, dtype=dtype, **zeros).scatter_add_(1, index, values)
         state[name] = out[:, :n_sats]
 
@@ -167,15 +225,18 @@ def arrival_table(pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables
     by_domain.scatter_add_(1, domain, torch.ones_like(domain))
     return TensorDict(
         {"fields": torch.stack(fields, -1).int(), "volume": volume, "cum_volume": cum_volume, "count": count,
+         "units": (volume.double() * UNITS).round().long(),
          "by_domain": by_domain[:, :k].view(batch, t_slots, k)},
         batch_size=[batch, t_slots], device=device,
     )
 
 
 def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, counters: TensorDict,
-            rows: torch.Tensor | None = None) -> None:
+            rows: torch.Tensor | None = None, used: int | None = None) -> int:
     """Collect the missions created at each scenario's current slot (only in ``rows`` if given, e.g. the
-    entries of a partial reset); those that do not fit their origin's free storage are dropped."""
+    entries of a partial reset); those that do not fit their origin's free storage are dropped. ``used``:
+    every buffer column from there on is known to be free (None: unknown). Returns the same bound after
+    collection, for the next step."""
     n = tables.storage_max.shape[0]
     t = state["t"]
     batch = t.shape[0]
@@ -199,20 +260,23 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     holder = state["holder"]
     width = holder.shape[1] - 1
     # the j-th lowest free column for j < max_new, by bisection on the running count of free columns (the
-    # scratch column stands in when a row has fewer)
-    free_count = (holder[:, :width] == n).cumsum(1)
+    # scratch column stands in when a row has fewer); columns from ``used`` on are free, so the first
+    # ``used + max_new`` columns hold every column wanted
+    scan = width if used is None else min(width, used + max_new)
+    free_count = (holder[:, :scan] == n).cumsum(1)
     wanted = torch.arange(1, max_new + 1, device=t.device).expand(batch, -1).contiguous()
     free_pos = torch.searchsorted(free_count, wanted).clamp(max=width)
     rank = (accept.cumsum(1) - 1).clamp(0, max_new - 1)
     pos = torch.where(accept, free_pos.gather(1, rank), width)
+    volume64 = volume.double()
     for name, value in (("origin", origin), ("cls", cls), ("deadline", deadline), ("key", key),
-                        ("volume", volume)):
+                        ("volume", volume64), ("units", now["units"])):
         state[name].scatter_(1, pos, value)
     into = torch.where(accept, origin, n)  # the new holder, and the satellite the arrival adds to
     holder.scatter_(1, pos, into)
     holder[:, width] = n
     state["volume"][:, width] = 0.0
-    for name, values in (("stored_gbit", volume.double()), ("stored_count", accept.long()), ("deadline_sum", deadline)):
+    for name, values in (("stored_gbit", volume64), ("stored_count", accept.long()), ("deadline_sum", deadline)):
         added = torch.zeros(batch, n + 1, dtype=values.dtype, device=t.device).scatter_add_(1, into, values)
         state[name] = state[name] + added[:, :n]
     n_accepted = accept.sum(1)
@@ -222,6 +286,9 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     keep = ~rows if rows is not None else torch.zeros_like(active)
     counters["slot_generated"] = torch.where(keep, counters["slot_generated"], count)
     counters["slot_dropped"] = torch.where(keep, counters["slot_dropped"], count - n_accepted)
+    if used is None:
+        return used_width(holder, n)
+    return max(used, int(torch.where(accept, pos, -1).max()) + 1) if max_new else used
 
 
 def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: StaticTables, antennas: int
@@ -242,11 +309,14 @@ def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: Stati
 
 
 def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, counters: TensorDict,
-              antennas: int | None, key_span: int) -> dict[str, torch.Tensor]:
-    """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes."""
+              antennas: int | None, key_span: int, used: int | None = None) -> dict[str, torch.Tensor]:
+    """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes.
+    ``used``: every buffer column from there on is free (``collect`` returns it; found by a scan if None)."""
     batch, n = choice.shape
     t = state["t"].clamp(max=tables.n_slots - 1)
-    holder, key, volume = state["holder"], state["key"], state["volume"]  # holder N: a free entry
+    # only the buffer's used columns take part (the rest are free): views, not copies
+    used = used_width(state["holder"], n) if used is None else used
+    holder, key, volume, units = (state[name][:, :used] for name in ("holder", "key", "volume", "units"))
     battery = state["battery_j"]
 
     # per-satellite link decisions ([B, N])
@@ -262,18 +332,21 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     energy_gbit = headroom_j / tx_w.clamp_min(1e-12) * rate / 1e3
     capacity_gbit = rate * tables.slot_s / 1e3
     send_limit = torch.where(sending, torch.minimum(capacity_gbit.double(), energy_gbit * (1 - 1e-9)), 0.0)
-    no_sat = torch.zeros_like(is_down[:, :1])
-    receiver_of = torch.cat((torch.where(is_relay & sending, target, n), torch.full_like(target[:, :1], n)), 1)
+    # what each satellite does with its queue, one code per holder: a relay's index, N + 1 for a downlink, N
+    # for no transmission (and for free entries); one gather tells every entry its fate
+    down_code = torch.where(is_down & sending, n + 1, n)
+    action_of = torch.cat((torch.where(is_relay & sending, target, down_code), torch.full_like(target[:, :1], n)), 1)
     rx_j_per_gbit = torch.cat((1e3 / rate.clamp_min(1e-9).double() * tables.rx_w,
                                torch.zeros_like(battery[:, :1])), 1)
+    fate = action_of.gather(1, holder)
 
     # senders: each sending satellite's queue in serving order while capacity and energy last
-    volume64 = volume.double()
+    volume64 = volume  # float64 in the state: no conversion per slot
     storage64 = state["stored_gbit"]
-    sending_ext = torch.cat((sending, no_sat), 1)
-    sent, (sent64,) = in_order_within(sending_ext.gather(1, holder), holder, key, [volume64], [send_limit],
+    volume_cost = Cost(volume64, units=units)
+    sent, (sent64,) = in_order_within(fate != n, holder, key, [volume_cost], [send_limit],
                                       [torch.where(sending, storage64, 0.0)], n, key_span)
-    downlinked = sent & torch.cat((is_down, no_sat), 1).gather(1, holder)
+    downlinked = sent & (fate == n + 1)
     offered = sent ^ downlinked
     sent_gbit = sent64.float()
     down64 = torch.where(is_down, sent64, 0.0)
@@ -281,33 +354,32 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     tx_j = torch.where(sending, sent64 * 1e3 / rate.clamp_min(1e-9).double() * tx_w, 0.0)
 
     # relays: offered missions (from all their senders) in serving order while storage and energy last
-    receiver = receiver_of.gather(1, holder)
-    rx_j_each = volume64 * rx_j_per_gbit.gather(1, holder)
+    receiver = fate.clamp(max=n)
     free_gbit = tables.storage_max.double() - storage64 + down64
     rx_budget = (battery - tables.nominal_j - tx_j - tables.battery_min).clamp_min(0.0)
     # what each relay is offered, from its senders' totals ([B, N] scatters instead of buffer-wide ones)
     offered64 = torch.where(is_down, 0.0, sent64)
     offered_rx_j = offered64 * rx_j_per_gbit[:, :n]
-    into = receiver_of[:, :n]
+    into = action_of[:, :n].clamp(max=n)
     totals = [torch.zeros_like(rx_j_per_gbit).scatter_add_(1, into, v)[:, :n] for v in (offered64, offered_rx_j)]
-    accepted, (_, rx_j) = in_order_within(offered, receiver, key, [volume64, rx_j_each], [free_gbit, rx_budget],
+    rx_j_each = Cost(volume64, table=rx_j_per_gbit, index=holder)  # J per mission: its volume at its sender's rate
+    accepted, (_, rx_j) = in_order_within(offered, receiver, key, [volume_cost, rx_j_each], [free_gbit, rx_budget],
                                           totals, n, key_span)
     rejected = offered ^ accepted
-    rejected_gbit = per_satellite(volume, torch.where(rejected, holder, n), n)
+    rejected_gbit = per_satellite(volume * rejected, holder, n).float()
 
     # what the downlinks completed: counters from the (few) downlinked entries only
-    origin = state["origin"]
+    origin = state["origin"][:, :used]
     row, col = downlinked.nonzero(as_tuple=True)
-    d_origin, d_holder = origin[row, col], holder[row, col]
-    d_volume = volume[row, col]
+    d_origin, d_holder, d_volume = (at_entries(x, row, col) for x in (origin, holder, volume))
     relayed = d_origin != d_holder
     origin_credit = torch.zeros(batch * n, dtype=volume.dtype, device=volume.device)
     origin_credit.index_add_(0, row * n + d_origin, torch.where(relayed, d_volume, 0.0))
-    origin_credit = origin_credit.view(batch, n)
+    origin_credit = origin_credit.view(batch, n).float()
     k = tables.domain_is_cm.shape[0]
     pair = row * (k * k) + tables.sat_domain[d_holder] * k + tables.sat_domain[d_origin]
     matrix = torch.bincount(pair, minlength=batch * k * k).view(batch, k, k)
-    burst = tables.class_burst[state["cls"][row, col]]
+    burst = tables.class_burst[at_entries(state["cls"], row, col)]
     completed = torch.bincount(row, minlength=batch)
     completed_burst = torch.bincount(row[burst], minlength=batch)
     counters["completed_matrix"] += matrix
@@ -317,17 +389,18 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     counters["slot_completed"] = completed
 
     new_holder = torch.where(accepted, receiver, holder)
-    expired = ~downlinked & (new_holder < n) & (state["deadline"] <= state["t"][:, None] + 1)
+    expired = ~downlinked & (new_holder < n) & (state["deadline"][:, :used] <= state["t"][:, None] + 1)
     gone = downlinked | expired
     counters["expired"] += expired.sum(1)
     counters["slot_expired"] = expired.sum(1)
-    state["holder"] = torch.where(gone, n, new_holder)
-    state["volume"] = torch.where(gone, 0.0, volume)
-    occupancy(state, n)
+    state["holder"][:, :used] = torch.where(gone, n, new_holder)
+    state["volume"][:, :used] = volume * ~gone  # a product: torch.where on a random mask is slow on CPU
+    occupancy(state, n, used)
 
     harvest = tables.harvest_j[t]
     drained = (battery - tables.nominal_j - tx_j - rx_j).clamp_min(0.0)
     state["battery_j"] = torch.minimum(drained + harvest, tables.battery_max)
     state["t"] = state["t"] + 1
     return {"sent_gbit": sent_gbit, "downlinked_gbit": down_gbit, "origin_credit_gbit": origin_credit,
-            "rejected_gbit": rejected_gbit, "tx_j": tx_j, "rx_j": rx_j, "storage_before_gbit": storage64.float()}
+            "rejected_gbit": rejected_gbit, "tx_j": tx_j, "rx_j": rx_j, "storage_before_gbit": storage64.float(),
+            "used_width": used}
