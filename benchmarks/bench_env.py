@@ -39,6 +39,7 @@ def masked_uniform_policy(env: CmsEnv):
 
     def policy(td: TensorDictBase) -> TensorDictBase:
         for group, name in keys:
+            # every mask row has a feasible action (hold, when nothing else is), so rank >= 1 exists
             feasible = td[group, f"{name}_mask"].cumsum(-1, dtype=torch.int32)
             draw = torch.rand(feasible.shape[:-1] + (1,), device=feasible.device)
             rank = (draw * feasible[..., -1:]).int() + 1

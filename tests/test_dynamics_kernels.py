@@ -10,12 +10,18 @@ from hicms.env.dynamics import UNITS, Cost, at_entries, in_order_within, sort_or
 
 
 @pytest.mark.parametrize("size", [0, 1, 2, 7, 1000])
-@pytest.mark.parametrize("bound_bits", [12, 40, 62])
-def test_sort_order_is_the_ascending_permutation(size, bound_bits):
+@pytest.mark.parametrize(("bound_bits", "dtype"), [(12, torch.long), (12, torch.int32), (30, torch.int32),
+                                                   (40, torch.long), (53, torch.long), (54, torch.long),
+                                                   (62, torch.long)])
+def test_sort_order_is_the_ascending_permutation(size, bound_bits, dtype):
+    """1000 keys take 10 position bits: a 53-bit bound packs into exactly 63 bits (numpy), 54 does not."""
     gen = torch.Generator().manual_seed(size + bound_bits)
     bound = 2**bound_bits
-    keys = torch.randperm(min(bound, 4 * size + 1), generator=gen)[:size] * (bound // (4 * size + 1))
-    order = sort_order(keys, bound)  # 62-bit bounds leave no room for packed positions: the torch.sort path
+    spacing = bound // (4 * size + 1)
+    keys = torch.randperm(4 * size + 1, generator=gen)[:size] * spacing
+    keys[:1] = bound - 1  # the largest key the bound allows
+    keys = keys.to(dtype)
+    order = sort_order(keys, bound)
     assert order.dtype == torch.long
     assert torch.equal(keys[order], torch.sort(keys).values)
     assert torch.equal(torch.sort(order).values, torch.arange(size))
@@ -53,7 +59,13 @@ def reference_admission(part, group, key, costs, limit, n_sats):
 @pytest.mark.parametrize("seed", range(12))
 def test_in_order_within_matches_the_entry_by_entry_reference(seed):
     gen = torch.Generator().manual_seed(seed)
-    batch, width, n_sats = 3, 40, 5
+    batch, width, n_sats, spare = 3, 40, 5, 7
+
+    def narrowed(x):  # the step passes the buffer's used columns: views of wider tensors
+        wide = torch.zeros((x.shape[0], x.shape[1] + spare), dtype=x.dtype)
+        wide[:, : x.shape[1]] = x
+        return wide[:, : x.shape[1]]
+
     part = torch.rand(batch, width, generator=gen) < 0.7
     group = torch.where(part, torch.randint(0, n_sats, (batch, width), generator=gen), n_sats)
     key = torch.stack([torch.randperm(width, generator=gen) for _ in range(batch)])
@@ -61,15 +73,31 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed):
     rate = torch.rand(batch, n_sats + 1, generator=gen).double() + 0.5
     sender = torch.randint(0, n_sats, (batch, width), generator=gen)
     energy = volume * rate.gather(1, sender)
-    # budgets around the groups' totals: some groups fit whole, some stop part way, one exactly fits
     totals = [torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(part, c, 0.0))
               [:, :n_sats] for c in (volume, energy)]
+    # budgets around the groups' totals: some groups fit whole, some stop part way
     limit = [t * torch.rand(batch, n_sats, generator=gen).double() * 1.4 for t in totals]
-    limit[0][0, 0] = totals[0][0, 0]
-    costs = [Cost(volume, units=(volume * UNITS).round().long()), Cost(volume, table=rate, index=sender)]
-    fits, sums = in_order_within(part, group, key, costs, limit, totals, n_sats, width)
+    # and one tight group whose volume budget is exactly its first two missions in serving order
+    g = int(torch.bincount(group[0][part[0]], minlength=n_sats).argmax())  # scenario 0's largest queue
+    members = [w for w in torch.argsort(key[0]).tolist() if bool(part[0, w]) and int(group[0, w]) == g]
+    exact = float(volume[0, members[0]] + volume[0, members[1]])
+    limit[0][0, g], limit[1][0, g] = exact, 1e9
+    assert len(members) >= 3 and float(totals[0][0, g]) > exact  # tight: through the integer running sums
+    costs = [Cost(narrowed(volume), units=narrowed((volume * UNITS).round().long())),
+             Cost(narrowed(volume), table=rate, index=narrowed(sender))]
+    fits, sums = in_order_within(narrowed(part), narrowed(group), narrowed(key), costs, limit, totals, n_sats,
+                                 width)
     expected = reference_admission(part, group, key, [volume, energy], limit, n_sats)
     assert torch.equal(fits, expected)
+    assert fits[0, members].tolist()[:3] == [True, True, False]
     for value, total in zip((volume, energy), sums, strict=True):
         fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(fits, value, 0.0))
         torch.testing.assert_close(total, fitted[:, :n_sats], rtol=0, atol=1e-9)
+
+
+def test_cost_rejects_units_with_a_rate_table():
+    value = torch.ones(1, 2, dtype=torch.float64)
+    with pytest.raises(ValueError, match="units"):
+        Cost(value, units=torch.ones(1, 2, dtype=torch.long), table=torch.ones(1, 3), index=torch.zeros(1, 2).long())
+    with pytest.raises(ValueError, match="index"):
+        Cost(value, table=torch.ones(1, 3))

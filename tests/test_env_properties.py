@@ -151,6 +151,11 @@ def assert_resources_within_bounds(env: CmsEnv) -> None:
     deadlines = torch.zeros(env.batch_size[0], n + 1, dtype=torch.long).scatter_add_(
         1, holder, torch.where(stored, state["deadline"], 0))
     assert bool((holder[:, env.used_columns:] == n).all()), "a stored mission lies beyond the used-column bound"
+    # each stored mission carries its class's volume, in Gbit and in whole bits; free entries hold no volume
+    class_volume = tables.class_volume.double()[state["cls"]]
+    assert torch.equal(state["volume"][stored], class_volume[stored])
+    assert torch.equal(state["units"][stored], (class_volume[stored] * 1e9).round().long())
+    assert bool((state["volume"][~stored] == 0).all())
     assert torch.equal(state["stored_count"], count[:, :-1]), "maintained mission counts drifted"
     assert torch.equal(state["deadline_sum"], deadlines[:, :-1]), "maintained deadline sums drifted"
     assert torch.allclose(state["stored_gbit"], storage[:, :-1], atol=1e-9), "maintained storage drifted"

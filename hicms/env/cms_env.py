@@ -69,6 +69,7 @@ class CmsEnv(EnvBase):
         self._pools: list[dict[str, torch.Tensor] | None] = [None] * self.batch_size[0]
         self._scripted: list[dict[str, torch.Tensor]] | None = None
         self._state: TensorDict | None = None
+        self._used: int | None = None  # the mission buffer's used-column bound (dynamics.used_width)
         self._make_specs()
         self._build_observation_tables()
         self.set_seed(seed)
@@ -247,8 +248,7 @@ class CmsEnv(EnvBase):
         choice, bms_active = self._choices(tensordict)
         out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas, self._key_span,
                                  used=self._used)
-        self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters,
-                                      used=out["used_width"])
+        self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters, used=self._used)
         scale = self.setup.env.reward_scale_gbit
         if self.setup.env.reward == "team":
             team = (out["downlinked_gbit"].sum(1) - out["rejected_gbit"].sum(1)) / self.plan.n_sats
@@ -434,8 +434,9 @@ class CmsEnv(EnvBase):
         return self._state
 
     @property
-    def used_columns(self) -> int:
-        """The bound the next step narrows the mission buffer to: every column from here on is free."""
+    def used_columns(self) -> int | None:
+        """The bound the next step narrows the mission buffer to: every column from here on is free. It only
+        grows between resets (the highest column the episode has needed); None before the first reset."""
         return self._used
 
 

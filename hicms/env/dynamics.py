@@ -65,9 +65,12 @@ def sort_order(keys: torch.Tensor, key_bound: int) -> torch.Tensor:
     tracks indices; each entry's position rides in the low bits of its key and comes back from the sorted
     values (docs/performance.md). Elsewhere, and where the packed key would not fit 63 bits, ``torch.sort``.
     """
-    shift = max(int(keys.numel() - 1).bit_length(), 1)
-    if keys.device.type != "cpu" or key_bound.bit_length() + shift > 63:
-        return torch.sort(keys, stable=True).indices
+    keys = keys.long()
+    shift = max((keys.numel() - 1).bit_length(), 1)
+    if keys.device.type != "cpu" or (key_bound - 1).bit_length() + shift > 63:
+        # int32 keys sort faster where they fit (CUDA's radix sort)
+        narrow = keys.int() if key_bound <= 2**31 else keys
+        return torch.sort(narrow, stable=True).indices
     positions = torch.arange(keys.numel(), dtype=torch.long)
     packed = (keys << shift) | positions
     return torch.from_numpy(np.sort(packed.numpy())) & ((1 << shift) - 1)
@@ -76,30 +79,36 @@ def sort_order(keys: torch.Tensor, key_bound: int) -> torch.Tensor:
 @dataclasses.dataclass
 class Cost:
     """A per-entry cost [B, W] (Gbit or J) for ``in_order_within``: ``value``, times ``table.gather(1, index)``
-    when a per-satellite rate table applies; ``units``, if given, the same cost in integer units (stored with
-    the entry, so the step need not round it). Evaluated at the tight entries only."""
+    when a per-satellite rate table [B, N + 1] applies; or ``value`` with ``units``, the same cost in integer
+    units stored with the entry, so the step need not round it. Evaluated at the tight entries only."""
 
     value: torch.Tensor
     units: torch.Tensor | None = None
     table: torch.Tensor | None = None
     index: torch.Tensor | None = None
 
+    def __post_init__(self) -> None:
+        if self.units is not None and self.table is not None:
+            raise ValueError("Cost: units are those of value itself; they cannot be given with a rate table")
+        if (self.table is None) != (self.index is None):
+            raise ValueError("Cost: a rate table needs the index of each entry's row in it, and only then")
 
-def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, amounts: list[Cost],
+
+def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, costs: list[Cost],
                     limit: list[torch.Tensor], totals: list[torch.Tensor], n_sats: int,
                     key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """Which entries fit, in serving order within each group, under every per-group budget.
 
     Only entries where ``part`` [B, W] is True take part; ``group`` [B, W] is a satellite index (< N where
     ``part``, N allowed elsewhere); ``key`` [B, W] each entry's serving rank (unique within a scenario,
-    < ``key_span``); ``amounts`` the entries' costs (float64 values, see ``Cost``), ``limit`` the matching
-    [B, N] budgets
-    and ``totals`` each amount's [B, N] sum over the participants (the caller has them from per-satellite
-    quantities, which saves a scatter over the buffer). Returns the bool [B, W] mask (a prefix of each
-    group's serving order) and, per amount, the [B, N] sum over the entries that fit.
+    < ``key_span``); ``costs`` the entries' costs (float64, see ``Cost``), ``limit`` the matching [B, N]
+    budgets and ``totals`` each cost's [B, N] sum over the participants (the caller has them from
+    per-satellite quantities, which saves a scatter over the buffer). Any of these may be views of wider
+    buffers (e.g. the used columns). Returns the bool [B, W] mask (a prefix of each group's serving order)
+    and, per cost, the [B, N] sum over the entries that fit.
 
     A group whose totals fit every budget takes all its entries; only the others ("tight" groups) are sorted
-    by (scenario, group, rank). Their running sums are integers (amount x 1e9, rounded: whole bits of a Gbit,
+    by (scenario, group, rank). Their running sums are integers (cost x 1e9, rounded: whole bits of a Gbit,
     whole nanojoules of a joule) compared with the floored budget, so they are exact: no summation order,
     and so no batch composition, can change a decision, and a mission that exactly fills a budget fits.
     """
@@ -126,10 +135,10 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     first = (per_segment.cumsum(0) - per_segment).clamp(max=row.numel() - 1)
     ok = torch.ones_like(row, dtype=torch.bool)
     picked = []
-    for cost, budget in zip(amounts, limit, strict=True):
+    for cost, budget in zip(costs, limit, strict=True):
         value = at_entries(cost.value, row, col)
         if cost.table is not None:
-            value = value * cost.table.view(-1).index_select(0, row * segs + at_entries(cost.index, row, col))
+            value = value * at_entries(cost.table, row, at_entries(cost.index, row, col))
         units = (value * UNITS).round().long() if cost.units is None else at_entries(cost.units, row, col)
         running = units.cumsum(0)
         cap = (torch.cat((budget, torch.zeros_like(budget[:, :1])), 1).view(-1) * UNITS).floor().long()
@@ -176,20 +185,18 @@ def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> Tens
 BUFFERS = ("holder", "origin", "cls", "deadline", "key", "volume", "units")
 
 
-
-
 def used_width(holder: torch.Tensor, n_sats: int) -> int:
     """One past the last buffer column that holds a mission in any scenario (at least 1): every column from
     there on is free, so the step's buffer-wide ops need not look at it. Collection fills the lowest free
-    columns, which keeps this well below the buffer's worst-case width for most of an episode."""
+    columns and keeps the bound from here (it only grows until the next reset rescans), so it stays at the
+    highest column an episode has needed, below the buffer's worst-case width."""
     live = (holder[:, :-1] < n_sats).any(0).nonzero()
     return int(live[-1]) + 1 if live.numel() else 1
 
 
-def occupancy(state: TensorDict, n_sats: int, used: int | None = None) -> None:
+def occupancy(state: TensorDict, n_sats: int, used: int) -> None:
     """Per-satellite stored volume (eq. Storage's B^t, float64), mission count and deadline sum (exact
-    integers), from the buffer's first ``used`` columns (all of it by default): one scatter each."""
-    used = state["holder"].shape[1] if used is None else used
+    integers), from the buffer's first ``used`` columns: one scatter each."""
     index = state["holder"][:, :used]
     batch, width = index.shape
     zeros = dict(device=index.device)
@@ -288,7 +295,7 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     counters["slot_dropped"] = torch.where(keep, counters["slot_dropped"], count - n_accepted)
     if used is None:
         return used_width(holder, n)
-    return max(used, int(torch.where(accept, pos, -1).max()) + 1) if max_new else used
+    return max(used, int(torch.where(accept, pos, -1).max()) + 1)
 
 
 def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: StaticTables, antennas: int
@@ -311,7 +318,8 @@ def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: Stati
 def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, counters: TensorDict,
               antennas: int | None, key_span: int, used: int | None = None) -> dict[str, torch.Tensor]:
     """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes.
-    ``used``: every buffer column from there on is free (``collect`` returns it; found by a scan if None)."""
+    ``used``: every buffer column from there on is free (``collect`` returns it; found by a scan if None);
+    the step only frees columns, so the bound still holds after it."""
     batch, n = choice.shape
     t = state["t"].clamp(max=tables.n_slots - 1)
     # only the buffer's used columns take part (the rest are free): views, not copies
@@ -341,9 +349,8 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     fate = action_of.gather(1, holder)
 
     # senders: each sending satellite's queue in serving order while capacity and energy last
-    volume64 = volume  # float64 in the state: no conversion per slot
     storage64 = state["stored_gbit"]
-    volume_cost = Cost(volume64, units=units)
+    volume_cost = Cost(volume, units=units)  # float64 volumes and whole-bit units kept in the state
     sent, (sent64,) = in_order_within(fate != n, holder, key, [volume_cost], [send_limit],
                                       [torch.where(sending, storage64, 0.0)], n, key_span)
     downlinked = sent & (fate == n + 1)
@@ -362,7 +369,7 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     offered_rx_j = offered64 * rx_j_per_gbit[:, :n]
     into = action_of[:, :n].clamp(max=n)
     totals = [torch.zeros_like(rx_j_per_gbit).scatter_add_(1, into, v)[:, :n] for v in (offered64, offered_rx_j)]
-    rx_j_each = Cost(volume64, table=rx_j_per_gbit, index=holder)  # J per mission: its volume at its sender's rate
+    rx_j_each = Cost(volume, table=rx_j_per_gbit, index=holder)  # J per mission: its volume at its sender's rate
     accepted, (_, rx_j) = in_order_within(offered, receiver, key, [volume_cost, rx_j_each], [free_gbit, rx_budget],
                                           totals, n, key_span)
     rejected = offered ^ accepted
@@ -402,5 +409,4 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     state["battery_j"] = torch.minimum(drained + harvest, tables.battery_max)
     state["t"] = state["t"] + 1
     return {"sent_gbit": sent_gbit, "downlinked_gbit": down_gbit, "origin_credit_gbit": origin_credit,
-            "rejected_gbit": rejected_gbit, "tx_j": tx_j, "rx_j": rx_j, "storage_before_gbit": storage64.float(),
-            "used_width": used}
+            "rejected_gbit": rejected_gbit, "tx_j": tx_j, "rx_j": rx_j, "storage_before_gbit": storage64.float()}
