@@ -18,6 +18,7 @@ import torch
 from omegaconf import DictConfig
 
 from hicms.config import apply_runtime
+from hicms.env import structures
 from hicms.env.cms_env import GROUPS, CmsEnv
 from hicms.env.structures import BMS_ACTIONS
 from hicms.evaluate import load_policy, make_eval_env, run_episodes, write_json
@@ -41,7 +42,8 @@ def cs_idl_choice(env: CmsEnv, td) -> torch.Tensor | None:
         return (tms >= 1) & (tms <= a)
     if env.structure == "flat":
         act = td["cs", "action"]
-        return (act >= 5) & (act < 5 + a)
+        own = structures.OWN_DOMAIN_CHOICES
+        return (act >= own) & (act < own + a)
     return None
 
 
@@ -64,7 +66,7 @@ def diagnose(cfg: Any) -> dict[str, Any]:
             slot = env.state["t"].clamp(max=env.plan.n_slots - 1)
             feasible = env.tables.feasible[slot][:, cs]  # [B, n_cs, L + 2]
             in_view = feasible[..., 0]
-            idl_ok = feasible[..., 5 : 5 + env.n_aux].any(-1)
+            idl_ok = structures.idl_columns(feasible, env.n_aux).any(-1)
             for view in (0, 1):
                 sel = idl_ok & (in_view == bool(view))
                 idl[view, 0] += int((sel & ~took).sum())

@@ -88,7 +88,8 @@ class CmsEnv(EnvBase):
         return (2 if self.setup.env.tms_state == "own_and_mean" else 1) + self.n_aux
 
     def _entities(self, group: str) -> int:
-        return 5 + self.n_aux if (group == "cs" and self.structure == "flat") else 5
+        own = structures.OWN_DOMAIN_CHOICES
+        return own + self.n_aux if (group == "cs" and self.structure == "flat") else own
 
     def _make_specs(self) -> None:
         k = self.plan.n_domains
@@ -349,12 +350,14 @@ class CmsEnv(EnvBase):
             if g == "cs" and self.structure == "flat":
                 ent, mask = entity[idx], structures.flat_mask(feasible[:, idx])
             else:
-                ent, mask = entity[idx, :5], structures.bms_mask(feasible[:, idx], direct_only=direct)
+                ent = entity[idx, :structures.OWN_DOMAIN_CHOICES]
+                mask = structures.bms_mask(feasible[:, idx], direct_only=direct)
             self._obs_index[(g, "observation")] = (feature[None] + ent[:, None, :]).flatten()  # [n, 4, E]
             self._mask_table[(g, "action_mask")] = mask
             if g == "cs" and self.structure == "hierarchical":
                 # the TMS sees its own domain as the mean over the CS and its present ISL relays, then its IDLs
-                self._obs_index[(g, "aux")] = (feature[None] + entity[idx, None, 5:]).flatten()
+                aux = entity[idx, None, structures.OWN_DOMAIN_CHOICES:]
+                self._obs_index[(g, "aux")] = (feature[None] + aux).flatten()
                 self._mean_count = 1.0 + (relay[idx, :4] >= 0).sum(1).float()[:, None]  # [n, 1]
                 self._mask_table[(g, "tms_action_mask")] = structures.tms_mask(feasible[:, idx], self.n_aux)
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import torch
 
-BMS_ACTIONS = 6  # downlink, 4 ISLs, hold
+OWN_DOMAIN_CHOICES = 5  # flat choices 0..4 stay in the satellite's domain: downlink and its 4 ISLs; IDLs follow
+BMS_ACTIONS = OWN_DOMAIN_CHOICES + 1  # and hold
 
 
 def with_hold(mask: torch.Tensor) -> torch.Tensor:
@@ -19,7 +20,7 @@ def with_hold(mask: torch.Tensor) -> torch.Tensor:
 
 def bms_mask(feasible: torch.Tensor, direct_only: bool) -> torch.Tensor:
     """[..., 6] from flat feasibility [..., L+2]: downlink and the 4 ISLs (ISLs dropped for direct-only)."""
-    base = feasible[..., :5].clone()
+    base = feasible[..., :OWN_DOMAIN_CHOICES].clone()
     if direct_only:
         base[..., 1:] = False
     return with_hold(base)
@@ -27,8 +28,13 @@ def bms_mask(feasible: torch.Tensor, direct_only: bool) -> torch.Tensor:
 
 def tms_mask(feasible: torch.Tensor, n_aux: int) -> torch.Tensor:
     """[..., A+2]: own domain (any BMS choice), each auxiliary domain (its IDL), hold."""
-    own = feasible[..., :5].any(-1, keepdim=True)
-    return with_hold(torch.cat((own, feasible[..., 5 : 5 + n_aux]), -1))
+    own = feasible[..., :OWN_DOMAIN_CHOICES].any(-1, keepdim=True)
+    return with_hold(torch.cat((own, idl_columns(feasible, n_aux)), -1))
+
+
+def idl_columns(flat: torch.Tensor, n_aux: int) -> torch.Tensor:
+    """The IDL partners' columns [..., A] of a flat per-choice tensor [..., L+2]."""
+    return flat[..., OWN_DOMAIN_CHOICES : OWN_DOMAIN_CHOICES + n_aux]
 
 
 def flat_mask(feasible: torch.Tensor) -> torch.Tensor:
@@ -42,5 +48,7 @@ def bms_to_choice(action: torch.Tensor, n_relays: int) -> torch.Tensor:
 
 
 def tms_to_choice(tms: torch.Tensor, bms_choice: torch.Tensor, n_aux: int, n_relays: int) -> torch.Tensor:
-    """TMS own domain defers to the BMS choice; auxiliary slot a is the flat IDL choice 4 + a; then hold."""
-    return torch.where(tms == 0, bms_choice, torch.where(tms <= n_aux, 4 + tms, n_relays + 1))
+    """TMS own domain defers to the BMS choice; auxiliary slot a (1-based) is the flat IDL choice 4 + a; then
+    hold."""
+    idl = OWN_DOMAIN_CHOICES - 1 + tms
+    return torch.where(tms == 0, bms_choice, torch.where(tms <= n_aux, idl, n_relays + 1))
