@@ -236,6 +236,20 @@ def test_report_recomputes_means_and_t_intervals(tmp_path):
     assert f"| 20 | {mean:.0f} ± {half:.0f} | 70 ± 0 |" in text
 
 
+def test_sweeps_linked_into_the_runs_folder_are_reported(tmp_path):
+    """Sweep folders kept elsewhere count once each through symbolic links, even a link that loops back."""
+    elsewhere = tmp_path / "elsewhere"
+    for seed in range(3):
+        fake_job(elsewhere / "sweep" / f"h{seed}", "sgl_rate", "hicms", seed, 20, [10 + seed])
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "linked").symlink_to(elsewhere / "sweep", target_is_directory=True)
+    (elsewhere / "sweep" / "loop").symlink_to(runs, target_is_directory=True)
+    make_report(runs, tmp_path / "report")
+    rows = {(r["series"], r["metric"]): r for r in read_csv(tmp_path / "report" / "sgl_rate.csv")}
+    assert (rows[("hicms", "completed")]["n_seeds"], rows[("hicms", "completed")]["mean"]) == ("3", "11.0")
+
+
 def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
     runs = tmp_path / "runs"
     sweep = runs / "sgl_sweep"
