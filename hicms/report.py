@@ -185,27 +185,29 @@ def planned_jobs(multirun_yaml: Path) -> list[tuple[str, ...]]:
         GlobalHydra.instance().clear()
 
 
-def find_files(root: Path, name: str) -> list[Path]:
-    """Every file called ``name`` under ``root``, following symbolic links to folders (so that sweeps kept
-    elsewhere can be linked into one runs folder), each real folder once."""
-    found, seen = [], set()
+def find_files(root: Path, *names: str) -> dict[str, list[Path]]:
+    """Every file with one of ``names`` under ``root``, sorted, in one walk that follows symbolic links to
+    folders (so that sweeps kept elsewhere can be linked into one runs folder), each real folder once."""
+    found: dict[str, list[Path]] = {name: [] for name in names}
+    seen = set()
     for folder, subdirs, files in os.walk(root, followlinks=True):
         real = os.path.realpath(folder)
         if real in seen:
             subdirs[:] = []
             continue
         seen.add(real)
-        if name in files:
-            found.append(Path(folder) / name)
-    return sorted(found)
+        for name in found.keys() & set(files):
+            found[name].append(Path(folder) / name)
+    return {name: sorted(paths) for name, paths in found.items()}
 
 
 def gather(root: Path) -> list[Job]:
     """Every experiment job under ``root``, with the planned jobs that never got a folder."""
-    dirs = {p.parent for p in find_files(root, RESULT_FILE)}
-    dirs |= {p.parent.parent for p in find_files(root, "overrides.yaml") if p.parent.name == ".hydra"}
+    files = find_files(root, RESULT_FILE, "overrides.yaml", "multirun.yaml")
+    dirs = {p.parent for p in files[RESULT_FILE]}
+    dirs |= {p.parent.parent for p in files["overrides.yaml"] if p.parent.name == ".hydra"}
     jobs = [job for d in sorted(dirs) if (job := read_job(root, d)) is not None]
-    for multirun in find_files(root, "multirun.yaml"):
+    for multirun in files["multirun.yaml"]:
         sweep = _rel(root, multirun.parent)
         have = {frozenset(j.overrides) for j in jobs if j.sweep == sweep}
         experiment = OmegaConf.select(OmegaConf.load(multirun), "experiment.name", default=None)
@@ -639,7 +641,7 @@ def problem_of(overrides) -> str:
 
 def gather_bounds(root: Path) -> list[Bound]:
     bounds = []
-    for path in find_files(root, "bound.json"):
+    for path in find_files(root, "bound.json")["bound.json"]:
         try:
             data = json.loads(path.read_text())
             overrides_file = path.parent / ".hydra" / "overrides.yaml"
