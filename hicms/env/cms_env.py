@@ -358,7 +358,8 @@ class CmsEnv(EnvBase):
                 # the TMS sees its own domain as the mean over the CS and its present ISL relays, then its IDLs
                 aux = entity[idx, None, structures.OWN_DOMAIN_CHOICES:]
                 self._obs_index[(g, "aux")] = (feature[None] + aux).flatten()
-                self._mean_count = 1.0 + (relay[idx, :4] >= 0).sum(1).float()[:, None]  # [n, 1]
+                isls = relay[idx, : structures.OWN_DOMAIN_CHOICES - 1]
+                self._mean_count = 1.0 + (isls >= 0).sum(1).float()[:, None]  # [n, 1]
                 self._mask_table[(g, "tms_action_mask")] = structures.tms_mask(feasible[:, idx], self.n_aux)
 
     def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
