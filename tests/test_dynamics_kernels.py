@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 import torch
 
+from hicms.env import dynamics
 from hicms.env.dynamics import UNITS, Cost, at_entries, in_order_within, sort_order
 
 
@@ -57,7 +58,11 @@ def reference_admission(part, group, key, costs, limit, n_sats):
 
 
 @pytest.mark.parametrize("seed", range(12))
-def test_in_order_within_matches_the_entry_by_entry_reference(seed):
+@pytest.mark.parametrize(("row_sort_share", "key_bits"), [(0.0, None), (2.0, None), (0.0, 58)])
+def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_share, key_bits, monkeypatch):
+    """Both admission paths: whole rows sorted (share 0: always) and the tight entries gathered (share 2:
+    never rows; and a key bound too wide for the rows' 63-bit packing, which falls back to it)."""
+    monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", row_sort_share)
     gen = torch.Generator().manual_seed(seed)
     batch, width, n_sats, spare = 3, 40, 5, 7
 
@@ -85,8 +90,9 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed):
     assert len(members) >= 3 and float(totals[0][0, g]) > exact  # tight: through the integer running sums
     costs = [Cost(narrowed(volume), units=narrowed((volume * UNITS).round().long())),
              Cost(narrowed(volume), table=rate, index=narrowed(sender))]
+    key_span = width if key_bits is None else 2**key_bits
     fits, sums = in_order_within(narrowed(part), narrowed(group), narrowed(key), costs, limit, totals, n_sats,
-                                 width)
+                                 key_span)
     expected = reference_admission(part, group, key, [volume, energy], limit, n_sats)
     assert torch.equal(fits, expected)
     assert fits[0, members].tolist()[:3] == [True, True, False]

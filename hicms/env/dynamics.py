@@ -94,6 +94,9 @@ class Cost:
             raise ValueError("Cost: a rate table needs the index of each entry's row in it, and only then")
 
 
+ROW_SORT_SHARE = 0.5  # tight share of the buffer above which whole rows are sorted (docs/performance.md)
+
+
 def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, costs: list[Cost],
                     limit: list[torch.Tensor], totals: list[torch.Tensor], n_sats: int,
                     key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
@@ -108,29 +111,83 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     and, per cost, the [B, N] sum over the entries that fit.
 
     A group whose totals fit every budget takes all its entries; only the others ("tight" groups) are sorted
-    by (scenario, group, rank). Their running sums are integers (cost x 1e9, rounded: whole bits of a Gbit,
-    whole nanojoules of a joule) compared with the floored budget, so they are exact: no summation order,
-    and so no batch composition, can change a decision, and a mission that exactly fills a budget fits.
+    by (group, rank). Their running sums are integers (cost x 1e9, rounded: whole bits of a Gbit, whole
+    nanojoules of a joule) compared with the floored budget, so they are exact: no summation order, and so
+    no batch composition, can change a decision, and a mission that exactly fills a budget fits. Where most
+    of the buffer is tight (a sender's queue late in an episode), each scenario's row is sorted whole, the
+    others behind the tight groups; otherwise the tight entries are gathered and sorted alone.
     """
     batch, width = group.shape
-    device = group.device
-    over = torch.zeros(batch, n_sats + 1, dtype=torch.bool, device=device)
+    over = torch.zeros(batch, n_sats + 1, dtype=torch.bool, device=group.device)
     for total, budget in zip(totals, limit, strict=True):
         over[:, :n_sats] |= total > budget
     tight = over.gather(1, group) & part
     fits = part ^ tight
     sums = [torch.where(over[:, :n_sats], 0.0, total) for total in totals]
-    row, col = tight.nonzero(as_tuple=True)
-    if row.numel() == 0:
+    n_tight = int(tight.sum())
+    if n_tight == 0:
         return fits, sums
-    # one flat sort of the tight entries by (scenario, group, rank)
+    bits = (n_sats + 1).bit_length() + (key_span - 1).bit_length() + (width - 1).bit_length()
+    if n_tight > ROW_SORT_SHARE * tight.numel() and bits <= 63:
+        return _fit_rows(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
+    return _fit_entries(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
+
+
+def _budget_units(budget: torch.Tensor, extra: int) -> torch.Tensor:
+    """[B, N] budgets in floored integer units, with one more column of ``extra`` for the last group."""
+    return torch.cat(((budget * UNITS).floor().long(), torch.full_like(budget[:, :1], extra, dtype=torch.long)), 1)
+
+
+def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor], group: torch.Tensor,
+              key: torch.Tensor, costs: list[Cost], limit: list[torch.Tensor], n_sats: int,
+              key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """``in_order_within`` for a mostly tight buffer: every row sorted by (group, rank, column) packed in one
+    integer, non-tight entries in group N (after all others, with a budget of -1); the sorted values give
+    back each entry's column and group, and a running sum along the row minus the sum before each group's
+    first entry is that group's running total."""
+    batch, width = group.shape
+    device = group.device
+    col_bits, key_bits = max((width - 1).bit_length(), 1), max((key_span - 1).bit_length(), 1)
+    packed = torch.add((key << col_bits) | torch.arange(width, device=device), group.masked_fill(~tight, n_sats),
+                       alpha=1 << (col_bits + key_bits))
+    if device.type == "cpu":  # numpy sorts values alone, about twice as fast as torch.sort (docs/performance.md)
+        packed = torch.from_numpy(np.sort(packed.numpy(), axis=1))
+    else:
+        packed = torch.sort(packed, dim=1).values
+    order = packed & ((1 << col_bits) - 1)
+    sorted_group = packed >> (col_bits + key_bits)
+    ok, picked = None, []
+    for cost, budget in zip(costs, limit, strict=True):
+        value = cost.value.gather(1, order)
+        if cost.table is not None:
+            value = value * cost.table.gather(1, cost.index.gather(1, order))
+        units = (value * UNITS).round().long() if cost.units is None else cost.units.gather(1, order)
+        running = units.cumsum(1)
+        per_group = torch.zeros(batch, n_sats + 1, dtype=torch.long, device=device).scatter_add_(1, sorted_group, units)
+        threshold = _budget_units(budget, -1) + per_group.cumsum(1) - per_group
+        within = running <= threshold.gather(1, sorted_group)
+        ok = within if ok is None else ok.logical_and_(within)
+        picked.append(value)
+    fits |= torch.zeros_like(fits).scatter_(1, order, ok)
+    for total, value in zip(sums, picked, strict=True):
+        fitted = torch.zeros(batch, n_sats + 1, dtype=total.dtype, device=device)
+        total += fitted.scatter_add_(1, sorted_group, value * ok)[:, :n_sats]
+    return fits, sums
+
+
+def _fit_entries(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor], group: torch.Tensor,
+                 key: torch.Tensor, costs: list[Cost], limit: list[torch.Tensor], n_sats: int,
+                 key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """``in_order_within`` for a few tight entries: gathered into one flat list sorted by (scenario, group,
+    rank); per segment, the running total before its first entry comes from a small per-segment table."""
+    batch, width = group.shape
+    device = group.device
+    row, col = tight.nonzero(as_tuple=True)
     segs = n_sats + 1
     segments = batch * segs
     segment = row * segs + at_entries(group, row, col)
     order = sort_order(segment * key_span + at_entries(key, row, col), segments * key_span)
     row, col, segment = (x.index_select(0, order) for x in (row, col, segment))
-    # per segment, the running total before its first entry, so that a prefix fits where the inclusive
-    # running total stays within that plus the budget (one lookup per entry in a small per-segment table)
     per_segment = torch.bincount(segment, minlength=segments)
     first = (per_segment.cumsum(0) - per_segment).clamp(max=row.numel() - 1)
     ok = torch.ones_like(row, dtype=torch.bool)
@@ -141,12 +198,10 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
             value = value * at_entries(cost.table, row, at_entries(cost.index, row, col))
         units = (value * UNITS).round().long() if cost.units is None else at_entries(cost.units, row, col)
         running = units.cumsum(0)
-        cap = (torch.cat((budget, torch.zeros_like(budget[:, :1])), 1).view(-1) * UNITS).floor().long()
-        threshold = cap + running.index_select(0, first) - units.index_select(0, first)
+        threshold = _budget_units(budget, 0).view(-1) + running.index_select(0, first) - units.index_select(0, first)
         ok &= running <= threshold.index_select(0, segment)
         picked.append(value)
-    flat = row * width + col
-    fits.view(-1).index_put_((flat,), ok)  # tight entries are False in ``fits`` so far
+    fits.view(-1).index_put_((row * width + col,), ok)  # tight entries are False in ``fits`` so far
     for total, value in zip(sums, picked, strict=True):
         fitted = torch.zeros(segments, dtype=total.dtype, device=device).index_add_(0, segment, value * ok)
         total += fitted.view(batch, segs)[:, :n_sats]
