@@ -148,7 +148,7 @@ def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor],
     batch, width = group.shape
     device = group.device
     col_bits, key_bits = max((width - 1).bit_length(), 1), max((key_span - 1).bit_length(), 1)
-    packed = torch.add((key << col_bits) | torch.arange(width, device=device), group.masked_fill(~tight, n_sats),
+    packed = torch.add((key << col_bits) | torch.arange(width, device=device), torch.where(tight, group, n_sats),
                        alpha=1 << (col_bits + key_bits))
     if device.type == "cpu":  # numpy sorts values alone, about twice as fast as torch.sort (docs/performance.md)
         packed = torch.from_numpy(np.sort(packed.numpy(), axis=1))
@@ -266,7 +266,8 @@ def occupancy(state: TensorDict, n_sats: int, used: int) -> None:
 def arrival_table(pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables: StaticTables) -> TensorDict:
     """Each scenario's arrivals per slot, padded to ``max_new`` [B, T, max_new], with everything about them
     that does not depend on the state precomputed once per episode: their fields (origin, class, deadline,
-    key; int32), volume, the running volume per origin in serving order, and the per-domain counts."""
+    key; [B, T, 4, max_new], so that one slot's field is a contiguous block), volume, the running volume per
+    origin in serving order, and the per-domain counts."""
     batch, t_slots = slot_ptr.shape[0], tables.n_slots
     device = slot_ptr.device
     start = slot_ptr[:, :-1]  # [B, T]
@@ -286,7 +287,7 @@ def arrival_table(pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables
     by_domain = torch.zeros(batch * t_slots, k + 1, dtype=torch.long, device=device)
     by_domain.scatter_add_(1, domain, torch.ones_like(domain))
     return TensorDict(
-        {"fields": torch.stack(fields, -1).int(), "volume": volume, "cum_volume": cum_volume, "count": count,
+        {"fields": torch.stack(fields, 2), "volume": volume, "cum_volume": cum_volume, "count": count,
          "units": (volume.double() * UNITS).round().long(),
          "by_domain": by_domain[:, :k].view(batch, t_slots, k)},
         batch_size=[batch, t_slots], device=device,
@@ -311,7 +312,7 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     else:
         rows_index = torch.arange(batch, device=t.device)
         now = {name: value[rows_index, slot] for name, value in arrivals.items()}
-    origin, cls, deadline, key = now["fields"].long().unbind(-1)
+    origin, cls, deadline, key = now["fields"].unbind(1)
     volume = now["volume"]
     count = torch.where(active, now["count"], 0)
     max_new = volume.shape[1]
@@ -450,13 +451,15 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     counters["completed_common"] += completed - completed_burst
     counters["slot_completed"] = completed
 
-    new_holder = torch.where(accepted, receiver, holder)
-    expired = ~downlinked & (new_holder < n) & (state["deadline"][:, :used] <= state["t"][:, None] + 1)
-    gone = downlinked | expired
-    counters["expired"] += expired.sum(1)
-    counters["slot_expired"] = expired.sum(1)
-    state["holder"][:, :used] = torch.where(gone, n, new_holder)
-    state["volume"][:, :used] = volume * ~gone  # a product: torch.where on a random mask is slow on CPU
+    # a stored mission (holder < N) whose deadline is the next slot expires unless it was downlinked; the
+    # buffer's used columns are updated in place (holder and volume are views of them)
+    gone = (state["deadline"][:, :used] <= state["t"][:, None] + 1) & (holder < n) | downlinked
+    expired = gone ^ downlinked
+    n_expired = expired.sum(1)
+    counters["expired"] += n_expired
+    counters["slot_expired"] = n_expired
+    torch.where(accepted, receiver, holder, out=holder).masked_fill_(gone, n)
+    volume.masked_fill_(gone, 0.0)
     occupancy(state, n, used)
 
     harvest = tables.harvest_j[t]
