@@ -123,11 +123,11 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
         over[:, :n_sats] |= total > budget
     tight = over.gather(1, group) & part
     fits = part ^ tight
-    sums = [torch.where(over[:, :n_sats], 0.0, total) for total in totals]
+    sums = [total * ~over[:, :n_sats] for total in totals]  # a product: torch.where is slow on CPU
     n_tight = int(tight.sum())
     if n_tight == 0:
         return fits, sums
-    bits = (n_sats + 1).bit_length() + (key_span - 1).bit_length() + (width - 1).bit_length()
+    bits = (2 * n_sats + 2).bit_length() + (key_span - 1).bit_length() + (width - 1).bit_length()
     if n_tight > ROW_SORT_SHARE * tight.numel() and bits <= 63:
         return _fit_rows(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
     return _fit_entries(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
@@ -148,14 +148,15 @@ def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor],
     batch, width = group.shape
     device = group.device
     col_bits, key_bits = max((width - 1).bit_length(), 1), max((key_span - 1).bit_length(), 1)
-    packed = torch.add((key << col_bits) | torch.arange(width, device=device), torch.where(tight, group, n_sats),
-                       alpha=1 << (col_bits + key_bits))
+    # non-tight entries go to groups N + 1 and above (after every tight one), by an add rather than a where
+    packed = torch.add((key << col_bits) | torch.arange(width, device=device), group, alpha=1 << (col_bits + key_bits))
+    packed.add_(~tight, alpha=(n_sats + 1) << (col_bits + key_bits))
     if device.type == "cpu":  # numpy sorts values alone, about twice as fast as torch.sort (docs/performance.md)
         packed = torch.from_numpy(np.sort(packed.numpy(), axis=1))
     else:
         packed = torch.sort(packed, dim=1).values
     order = packed & ((1 << col_bits) - 1)
-    sorted_group = packed >> (col_bits + key_bits)
+    sorted_group = (packed >> (col_bits + key_bits)).clamp_(max=n_sats)
     ok, picked = None, []
     for cost, budget in zip(costs, limit, strict=True):
         value = cost.value.gather(1, order)
@@ -314,7 +315,7 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
         now = {name: value[rows_index, slot] for name, value in arrivals.items()}
     origin, cls, deadline, key = now["fields"].unbind(1)
     volume = now["volume"]
-    count = torch.where(active, now["count"], 0)
+    count = now["count"] * active
     max_new = volume.shape[1]
     valid = torch.arange(max_new, device=t.device) < count[:, None]
     free = tables.storage_max - state["stored_gbit"]
@@ -346,9 +347,11 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     counters["generated_by_origin"] += torch.where(active[:, None], now["by_domain"], 0)
     counters["generated"] += count
     counters["dropped"] += count - n_accepted
-    keep = ~rows if rows is not None else torch.zeros_like(active)
-    counters["slot_generated"] = torch.where(keep, counters["slot_generated"], count)
-    counters["slot_dropped"] = torch.where(keep, counters["slot_dropped"], count - n_accepted)
+    if rows is None:
+        counters["slot_generated"], counters["slot_dropped"] = count, count - n_accepted
+    else:
+        counters["slot_generated"] = torch.where(rows, count, counters["slot_generated"])
+        counters["slot_dropped"] = torch.where(rows, count - n_accepted, counters["slot_dropped"])
     if used is None:
         return used_width(holder, n)
     return max(used, int(torch.where(accept, pos, -1).max()) + 1)
@@ -395,11 +398,12 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     headroom_j = (battery - tables.nominal_j - tables.battery_min).clamp_min(0.0)
     energy_gbit = headroom_j / tx_w.clamp_min(1e-12) * rate / 1e3
     capacity_gbit = rate * tables.slot_s / 1e3
-    send_limit = torch.where(sending, torch.minimum(capacity_gbit.double(), energy_gbit * (1 - 1e-9)), 0.0)
+    # masks applied as products (exact here: every factor is finite): torch.where is slow on CPU
+    send_limit = torch.minimum(capacity_gbit.double(), energy_gbit * (1 - 1e-9)) * sending
     # what each satellite does with its queue, one code per holder: a relay's index, N + 1 for a downlink, N
     # for no transmission (and for free entries); one gather tells every entry its fate
-    down_code = torch.where(is_down & sending, n + 1, n)
-    action_of = torch.cat((torch.where(is_relay & sending, target, down_code), torch.full_like(target[:, :1], n)), 1)
+    down_code = (is_down & sending) + n
+    action_of = torch.cat((down_code + (target - n) * (is_relay & sending), torch.full_like(target[:, :1], n)), 1)
     rx_j_per_gbit = torch.cat((1e3 / rate.clamp_min(1e-9).double() * tables.rx_w,
                                torch.zeros_like(battery[:, :1])), 1)
     fate = action_of.gather(1, holder)
@@ -408,20 +412,20 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     storage64 = state["stored_gbit"]
     volume_cost = Cost(volume, units=units)  # float64 volumes and whole-bit units kept in the state
     sent, (sent64,) = in_order_within(fate != n, holder, key, [volume_cost], [send_limit],
-                                      [torch.where(sending, storage64, 0.0)], n, key_span)
+                                      [storage64 * sending], n, key_span)
     downlinked = sent & (fate == n + 1)
     offered = sent ^ downlinked
     sent_gbit = sent64.float()
-    down64 = torch.where(is_down, sent64, 0.0)
+    down64 = sent64 * is_down
     down_gbit = down64.float()
-    tx_j = torch.where(sending, sent64 * 1e3 / rate.clamp_min(1e-9).double() * tx_w, 0.0)
+    tx_j = sent64 * 1e3 / rate.clamp_min(1e-9).double() * tx_w  # 0 where nothing was sent
 
     # relays: offered missions (from all their senders) in serving order while storage and energy last
     receiver = fate.clamp(max=n)
     free_gbit = tables.storage_max.double() - storage64 + down64
     rx_budget = (battery - tables.nominal_j - tx_j - tables.battery_min).clamp_min(0.0)
     # what each relay is offered, from its senders' totals ([B, N] scatters instead of buffer-wide ones)
-    offered64 = torch.where(is_down, 0.0, sent64)
+    offered64 = sent64 * ~is_down
     offered_rx_j = offered64 * rx_j_per_gbit[:, :n]
     into = action_of[:, :n].clamp(max=n)
     totals = [torch.zeros_like(rx_j_per_gbit).scatter_add_(1, into, v)[:, :n] for v in (offered64, offered_rx_j)]
