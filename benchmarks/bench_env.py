@@ -9,6 +9,7 @@ the spread between repeats is printed so that noise is visible). Target: >= 1,00
 at B = 64.
 
     python benchmarks/bench_env.py [--steps 200] [--repeats 3] [--budget-s 8] [--threads 2] [--device cpu]
+                                   [--batches 1,16,64] [--skip-mega]
 """
 
 from __future__ import annotations
@@ -119,6 +120,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--skip-mega", action="store_true")
+    parser.add_argument("--batches", default="1,16,64", help="K = 3 batch sizes, comma-separated")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
 
@@ -126,7 +128,7 @@ def main() -> None:
     t0 = time.perf_counter()
     k3 = build_contact_plan(plan_config(compose(["scenario=k3"])))
     print(f"K=3 plan: {k3.n_sats} satellites x {k3.n_slots} slots, built in {time.perf_counter() - t0:.1f} s")
-    for batch in (1, 16, 64):
+    for batch in (int(b) for b in args.batches.split(",")):
         env = make_env(
             ["scenario=k3", f"env.batch_size={batch}", "env.check_actions=false"], plan=k3, device=args.device
         )
@@ -164,7 +166,9 @@ def main() -> None:
             f"{r['env_ms']:>8.2f} {r['policy_ms']:>9.2f} "
             f"{share:>5.0f}% {r['rate']:>14,.0f} {r['env_rate']:>12,.0f} {100 * r['spread']:>6.0f}%"
         )
-    k3_64 = next(r for r in rows if r["name"] == "k3 B=64")
+    k3_64 = next((r for r in rows if r["name"] == "k3 B=64"), None)
+    if k3_64 is None:
+        return
     verdict = "meets" if k3_64["rate"] >= TARGET else "misses"
     print(
         f"\nK=3 B=64: {k3_64['rate']:,.0f} agent-steps/s {verdict} the {TARGET:,} target "
