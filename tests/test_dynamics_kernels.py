@@ -58,10 +58,12 @@ def reference_admission(part, group, key, costs, limit, n_sats):
 
 
 @pytest.mark.parametrize("seed", range(12))
-@pytest.mark.parametrize(("row_sort_share", "key_bits"), [(0.0, None), (2.0, None), (0.0, 58)])
+@pytest.mark.parametrize(("row_sort_share", "key_bits"), [(0.0, None), (2.0, None), (0.0, 53), (0.0, 54), (0.0, 58)])
 def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_share, key_bits, monkeypatch):
     """Both admission paths: whole rows sorted (share 0: always) and the tight entries gathered (share 2:
-    never rows; and a key bound too wide for the rows' 63-bit packing, which falls back to it)."""
+    never rows; and key bounds too wide for the rows' 63-bit packing, which fall back to it). With 5
+    satellites (groups up to 11: 4 bits) and 40 columns (6 bits), a 2^53 key bound packs into exactly 63
+    bits; 2^54 does not."""
     monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", row_sort_share)
     gen = torch.Generator().manual_seed(seed)
     batch, width, n_sats, spare = 3, 40, 5, 7

@@ -127,7 +127,8 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     n_tight = int(tight.sum())
     if n_tight == 0:
         return fits, sums
-    bits = (2 * n_sats + 2).bit_length() + (key_span - 1).bit_length() + (width - 1).bit_length()
+    # the rows' packed key: group (up to 2N + 1, see _fit_rows), rank and column bits
+    bits = (2 * n_sats + 1).bit_length() + max((key_span - 1).bit_length(), 1) + max((width - 1).bit_length(), 1)
     if n_tight > ROW_SORT_SHARE * tight.numel() and bits <= 63:
         return _fit_rows(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
     return _fit_entries(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
