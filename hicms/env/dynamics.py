@@ -463,8 +463,9 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     n_expired = expired.sum(1)
     counters["expired"] += n_expired
     counters["slot_expired"] = n_expired
-    torch.where(accepted, receiver, holder, out=holder).masked_fill_(gone, n)
-    volume.masked_fill_(gone, 0.0)
+    free = torch.full((), n, dtype=holder.dtype, device=holder.device)  # masked_fill_ is slower than a where
+    torch.where(gone, free, torch.where(accepted, receiver, holder, out=holder), out=holder)
+    volume.mul_(~gone)
     occupancy(state, n, used)
 
     harvest = tables.harvest_j[t]
