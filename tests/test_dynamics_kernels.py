@@ -76,6 +76,10 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_sha
     part = torch.rand(batch, width, generator=gen) < 0.7
     group = torch.where(part, torch.randint(0, n_sats, (batch, width), generator=gen), n_sats)
     key = torch.stack([torch.randperm(width, generator=gen) for _ in range(batch)])
+    key_span = width if key_bits is None else 2**key_bits
+    if key_bits is not None:  # ranks spread over the whole bound, its largest value taken: the high bits count
+        key = key * (key_span // width)
+        key[key == key.max(1, keepdim=True).values] = key_span - 1
     volume = torch.randint(1, 4, (batch, width), generator=gen).double() * 0.5
     rate = torch.rand(batch, n_sats + 1, generator=gen).double() + 0.5
     sender = torch.randint(0, n_sats, (batch, width), generator=gen)
@@ -92,7 +96,6 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_sha
     assert len(members) >= 3 and float(totals[0][0, g]) > exact  # tight: through the integer running sums
     costs = [Cost(narrowed(volume), units=narrowed((volume * UNITS).round().long())),
              Cost(narrowed(volume), table=rate, index=narrowed(sender))]
-    key_span = width if key_bits is None else 2**key_bits
     fits, sums = in_order_within(narrowed(part), narrowed(group), narrowed(key), costs, limit, totals, n_sats,
                                  key_span)
     expected = reference_admission(part, group, key, [volume, energy], limit, n_sats)
@@ -101,6 +104,33 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_sha
     for value, total in zip((volume, energy), sums, strict=True):
         fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(fits, value, 0.0))
         torch.testing.assert_close(total, fitted[:, :n_sats], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_both_admission_paths_agree_bit_for_bit(seed, monkeypatch):
+    """The rows path and the gathered-entries path give the same mask and bitwise the same sums (float sums
+    of the same entries in the same order), so which one runs cannot change a rollout."""
+    gen = torch.Generator().manual_seed(100 + seed)
+    batch, width, n_sats = 4, 240, 4  # long queues: a different summation order would show in the bits
+    part = torch.rand(batch, width, generator=gen) < 0.8
+    group = torch.where(part, torch.randint(0, n_sats, (batch, width), generator=gen), n_sats)
+    key = torch.stack([torch.randperm(width, generator=gen) for _ in range(batch)])
+    volume = torch.rand(batch, width, generator=gen).double() * 3  # not multiples of a power of two
+    rate = torch.rand(batch, n_sats + 1, generator=gen).double() + 0.5
+    sender = torch.randint(0, n_sats, (batch, width), generator=gen)
+    totals = [torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(part, c, 0.0))
+              [:, :n_sats] for c in (volume, volume * rate.gather(1, sender))]
+    limit = [t * (torch.rand(batch, n_sats, generator=gen).double() * 0.6 + 0.7) for t in totals]
+    costs = [Cost(volume, units=(volume * UNITS).round().long()), Cost(volume, table=rate, index=sender)]
+    results = []
+    for share in (0.0, 2.0):
+        monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", share)
+        results.append(in_order_within(part, group, key, costs, limit, [t.clone() for t in totals], n_sats, width))
+    (fits_rows, sums_rows), (fits_entries, sums_entries) = results
+    assert torch.equal(fits_rows, fits_entries)
+    assert 0 < int(fits_rows.sum()) < int(part.sum())  # some groups stop part way
+    for a, b in zip(sums_rows, sums_entries, strict=True):
+        assert torch.equal(a.view(torch.int64), b.view(torch.int64))
 
 
 def test_cost_rejects_units_with_a_rate_table():

@@ -80,7 +80,8 @@ def sort_order(keys: torch.Tensor, key_bound: int) -> torch.Tensor:
 class Cost:
     """A per-entry cost [B, W] (Gbit or J) for ``in_order_within``: ``value``, times ``table.gather(1, index)``
     when a per-satellite rate table [B, N + 1] applies; or ``value`` with ``units``, the same cost in integer
-    units stored with the entry, so the step need not round it. Evaluated at the tight entries only."""
+    units stored with the entry, so the step need not round it. Looked up at the tight entries only, or along
+    whole sorted rows where most of the buffer is tight (``_fit_rows``)."""
 
     value: torch.Tensor
     units: torch.Tensor | None = None
@@ -108,7 +109,8 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     budgets and ``totals`` each cost's [B, N] sum over the participants (the caller has them from
     per-satellite quantities, which saves a scatter over the buffer). Any of these may be views of wider
     buffers (e.g. the used columns). Returns the bool [B, W] mask (a prefix of each group's serving order)
-    and, per cost, the [B, N] sum over the entries that fit.
+    and, per cost, the [B, N] sum over the entries that fit. Totals and budgets are finite (masks are applied
+    as products).
 
     A group whose totals fit every budget takes all its entries; only the others ("tight" groups) are sorted
     by (group, rank). Their running sums are integers (cost x 1e9, rounded: whole bits of a Gbit, whole
@@ -127,11 +129,15 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     n_tight = int(tight.sum())
     if n_tight == 0:
         return fits, sums
-    # the rows' packed key: group (up to 2N + 1, see _fit_rows), rank and column bits
-    bits = (2 * n_sats + 1).bit_length() + max((key_span - 1).bit_length(), 1) + max((width - 1).bit_length(), 1)
-    if n_tight > ROW_SORT_SHARE * tight.numel() and bits <= 63:
+    if n_tight > ROW_SORT_SHARE * tight.numel() and _row_key_bits(n_sats, key_span, width)[2] <= 63:
         return _fit_rows(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
     return _fit_entries(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
+
+
+def _row_key_bits(n_sats: int, key_span: int, width: int) -> tuple[int, int, int]:
+    """Bits of ``_fit_rows``'s packed key: column, rank, and in all with the group (up to 2N + 1)."""
+    col_bits, key_bits = max((width - 1).bit_length(), 1), max((key_span - 1).bit_length(), 1)
+    return col_bits, key_bits, (2 * n_sats + 1).bit_length() + key_bits + col_bits
 
 
 def _budget_units(budget: torch.Tensor, extra: int) -> torch.Tensor:
@@ -148,7 +154,7 @@ def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor],
     first entry is that group's running total."""
     batch, width = group.shape
     device = group.device
-    col_bits, key_bits = max((width - 1).bit_length(), 1), max((key_span - 1).bit_length(), 1)
+    col_bits, key_bits, _ = _row_key_bits(n_sats, key_span, width)
     # non-tight entries go to groups N + 1 and above (after every tight one), by an add rather than a where
     packed = torch.add((key << col_bits) | torch.arange(width, device=device), group, alpha=1 << (col_bits + key_bits))
     packed.add_(~tight, alpha=(n_sats + 1) << (col_bits + key_bits))
@@ -170,6 +176,7 @@ def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor],
         within = running <= threshold.gather(1, sorted_group)
         ok = within if ok is None else ok.logical_and_(within)
         picked.append(value)
+    ok &= sorted_group < n_sats  # whatever the costs of entries outside the admission, they do not fit here
     fits |= torch.zeros_like(fits).scatter_(1, order, ok)
     for total, value in zip(sums, picked, strict=True):
         fitted = torch.zeros(batch, n_sats + 1, dtype=total.dtype, device=device)
@@ -268,8 +275,9 @@ def occupancy(state: TensorDict, n_sats: int, used: int) -> None:
 def arrival_table(pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables: StaticTables) -> TensorDict:
     """Each scenario's arrivals per slot, padded to ``max_new`` [B, T, max_new], with everything about them
     that does not depend on the state precomputed once per episode: their fields (origin, class, deadline,
-    key; [B, T, 4, max_new], so that one slot's field is a contiguous block), volume, the running volume per
-    origin in serving order, and the per-domain counts."""
+    key; long, [B, T, 4, max_new], so that a slot's field is contiguous within each scenario: 32 bytes per
+    padded arrival, ~50 MB at K = 3, B = 64), volume, the running volume per origin in serving order, and the
+    per-domain counts."""
     batch, t_slots = slot_ptr.shape[0], tables.n_slots
     device = slot_ptr.device
     start = slot_ptr[:, :-1]  # [B, T]
@@ -399,7 +407,8 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     headroom_j = (battery - tables.nominal_j - tables.battery_min).clamp_min(0.0)
     energy_gbit = headroom_j / tx_w.clamp_min(1e-12) * rate / 1e3
     capacity_gbit = rate * tables.slot_s / 1e3
-    # masks applied as products (exact here: every factor is finite): torch.where is slow on CPU
+    # masks applied as products, exact because every factor is finite (rates are never NaN: the tables fill
+    # unset rates with 0): torch.where is slow on CPU
     send_limit = torch.minimum(capacity_gbit.double(), energy_gbit * (1 - 1e-9)) * sending
     # what each satellite does with its queue, one code per holder: a relay's index, N + 1 for a downlink, N
     # for no transmission (and for free entries); one gather tells every entry its fate
@@ -458,7 +467,8 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
 
     # a stored mission (holder < N) whose deadline is the next slot expires unless it was downlinked; the
     # buffer's used columns are updated in place (holder and volume are views of them)
-    gone = (state["deadline"][:, :used] <= state["t"][:, None] + 1) & (holder < n) | downlinked
+    # (holder < n is the stored test before and after the relays: an accepted entry's receiver is < n too)
+    gone = ((state["deadline"][:, :used] <= state["t"][:, None] + 1) & (holder < n)) | downlinked
     expired = gone ^ downlinked
     n_expired = expired.sum(1)
     counters["expired"] += n_expired
