@@ -97,13 +97,16 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_sha
     costs = [Cost(narrowed(volume), units=narrowed((volume * UNITS).round().long())),
              Cost(narrowed(volume), table=rate, index=narrowed(sender))]
     fits, sums = in_order_within(narrowed(part), narrowed(group), narrowed(key), costs, limit, totals, n_sats,
-                                 key_span)
+                                 key_span, unfit_by=narrowed(sender))
     expected = reference_admission(part, group, key, [volume, energy], limit, n_sats)
     assert torch.equal(fits, expected)
     assert fits[0, members].tolist()[:3] == [True, True, False]
-    for value, total in zip((volume, energy), sums, strict=True):
+    for value, total in zip((volume, energy), sums[:2], strict=True):
         fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(fits, value, 0.0))
         torch.testing.assert_close(total, fitted[:, :n_sats], rtol=0, atol=1e-9)
+    # the volume of the participants that did not fit, by sender
+    unfit = torch.zeros(batch, n_sats, dtype=torch.float64).scatter_add_(1, sender, torch.where(part & ~fits, volume, 0.0))
+    torch.testing.assert_close(sums[2], unfit, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -125,7 +128,8 @@ def test_both_admission_paths_agree_bit_for_bit(seed, monkeypatch):
     results = []
     for share in (0.0, 2.0):
         monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", share)
-        results.append(in_order_within(part, group, key, costs, limit, [t.clone() for t in totals], n_sats, width))
+        results.append(in_order_within(part, group, key, costs, limit, [t.clone() for t in totals], n_sats, width,
+                                       unfit_by=sender))
     (fits_rows, sums_rows), (fits_entries, sums_entries) = results
     assert torch.equal(fits_rows, fits_entries)
     assert 0 < int(fits_rows.sum()) < int(part.sum())  # some groups stop part way

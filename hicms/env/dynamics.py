@@ -49,12 +49,6 @@ def at_entries(x: torch.Tensor, row: torch.Tensor, col: torch.Tensor) -> torch.T
     return x.as_strided((span,), (1,)).index_select(0, row * x.stride(0) + col)
 
 
-def per_satellite(values: torch.Tensor, index: torch.Tensor, n_sats: int) -> torch.Tensor:
-    """Sum [B, W] values into [B, N] by satellite index; index N collects what belongs to no satellite."""
-    out = torch.zeros(values.shape[0], n_sats + 1, dtype=values.dtype, device=values.device)
-    return out.scatter_add_(1, index, values)[:, :n_sats]
-
-
 UNITS = 1e9  # admission sums in integer units: bits per Gbit, nanojoules per joule
 
 
@@ -100,7 +94,7 @@ ROW_SORT_SHARE = 0.5  # tight share of the buffer above which whole rows are sor
 
 def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, costs: list[Cost],
                     limit: list[torch.Tensor], totals: list[torch.Tensor], n_sats: int,
-                    key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
+                    key_span: int, unfit_by: torch.Tensor | None = None) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """Which entries fit, in serving order within each group, under every per-group budget.
 
     Only entries where ``part`` [B, W] is True take part; ``group`` [B, W] is a satellite index (< N where
@@ -109,8 +103,10 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     budgets and ``totals`` each cost's [B, N] sum over the participants (the caller has them from
     per-satellite quantities, which saves a scatter over the buffer). Any of these may be views of wider
     buffers (e.g. the used columns). Returns the bool [B, W] mask (a prefix of each group's serving order)
-    and, per cost, the [B, N] sum over the entries that fit. Totals and budgets are finite (masks are applied
-    as products).
+    and, per cost, the [B, N] sum over the entries that fit; with ``unfit_by`` ([B, W] satellite indices, e.g.
+    each entry's sender), one more: the first cost summed over the participants that do not fit, by that
+    index (only tight entries can fail, so this needs no pass over the buffer). Totals and budgets are finite
+    (masks are applied as products).
 
     A group whose totals fit every budget takes all its entries; only the others ("tight" groups) are sorted
     by (group, rank). Their running sums are integers (cost x 1e9, rounded: whole bits of a Gbit, whole
@@ -128,10 +124,12 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     sums = [total * ~over[:, :n_sats] for total in totals]  # a product: torch.where is slow on CPU
     n_tight = int(tight.sum())
     if n_tight == 0:
+        if unfit_by is not None:
+            sums.append(torch.zeros_like(sums[0]))
         return fits, sums
     if n_tight > ROW_SORT_SHARE * tight.numel() and _row_key_bits(n_sats, key_span, width)[2] <= 63:
-        return _fit_rows(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
-    return _fit_entries(tight, fits, sums, group, key, costs, limit, n_sats, key_span)
+        return _fit_rows(tight, fits, sums, group, key, costs, limit, n_sats, key_span, unfit_by)
+    return _fit_entries(tight, fits, sums, group, key, costs, limit, n_sats, key_span, unfit_by)
 
 
 def _row_key_bits(n_sats: int, key_span: int, width: int) -> tuple[int, int, int]:
@@ -147,7 +145,7 @@ def _budget_units(budget: torch.Tensor, extra: int) -> torch.Tensor:
 
 def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor], group: torch.Tensor,
               key: torch.Tensor, costs: list[Cost], limit: list[torch.Tensor], n_sats: int,
-              key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
+              key_span: int, unfit_by: torch.Tensor | None) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """``in_order_within`` for a mostly tight buffer: every row sorted by (group, rank, column) packed in one
     integer, non-tight entries in group N (after all others, with a budget of -1); the sorted values give
     back each entry's column and group, and a running sum along the row minus the sum before each group's
@@ -181,12 +179,16 @@ def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor],
     for total, value in zip(sums, picked, strict=True):
         fitted = torch.zeros(batch, n_sats + 1, dtype=total.dtype, device=device)
         total += fitted.scatter_add_(1, sorted_group, value * ok)[:, :n_sats]
+    if unfit_by is not None:
+        unfit = torch.zeros(batch, n_sats + 1, dtype=picked[0].dtype, device=device)
+        unfit.scatter_add_(1, unfit_by.gather(1, order), picked[0] * ((sorted_group < n_sats) ^ ok))
+        sums.append(unfit[:, :n_sats])
     return fits, sums
 
 
 def _fit_entries(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor], group: torch.Tensor,
                  key: torch.Tensor, costs: list[Cost], limit: list[torch.Tensor], n_sats: int,
-                 key_span: int) -> tuple[torch.Tensor, list[torch.Tensor]]:
+                 key_span: int, unfit_by: torch.Tensor | None) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """``in_order_within`` for a few tight entries: gathered into one flat list sorted by (scenario, group,
     rank); per segment, the running total before its first entry comes from a small per-segment table."""
     batch, width = group.shape
@@ -214,6 +216,10 @@ def _fit_entries(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tenso
     for total, value in zip(sums, picked, strict=True):
         fitted = torch.zeros(segments, dtype=total.dtype, device=device).index_add_(0, segment, value * ok)
         total += fitted.view(batch, segs)[:, :n_sats]
+    if unfit_by is not None:
+        unfit = torch.zeros(segments, dtype=picked[0].dtype, device=device)
+        unfit.index_add_(0, row * segs + at_entries(unfit_by, row, col), picked[0] * ~ok)
+        sums.append(unfit.view(batch, segs)[:, :n_sats])
     return fits, sums
 
 
@@ -440,10 +446,9 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     into = action_of[:, :n].clamp(max=n)
     totals = [torch.zeros_like(rx_j_per_gbit).scatter_add_(1, into, v)[:, :n] for v in (offered64, offered_rx_j)]
     rx_j_each = Cost(volume, table=rx_j_per_gbit, index=holder)  # J per mission: its volume at its sender's rate
-    accepted, (_, rx_j) = in_order_within(offered, receiver, key, [volume_cost, rx_j_each], [free_gbit, rx_budget],
-                                          totals, n, key_span)
-    rejected = offered ^ accepted
-    rejected_gbit = per_satellite(volume * rejected, holder, n).float()
+    accepted, (_, rx_j, rejected64) = in_order_within(offered, receiver, key, [volume_cost, rx_j_each],
+                                                      [free_gbit, rx_budget], totals, n, key_span, unfit_by=holder)
+    rejected_gbit = rejected64.float()  # by sender
 
     # what the downlinks completed: counters from the (few) downlinked entries only
     origin = state["origin"][:, :used]
