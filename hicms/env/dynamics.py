@@ -147,9 +147,9 @@ def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor],
               key: torch.Tensor, costs: list[Cost], limit: list[torch.Tensor], n_sats: int,
               key_span: int, unfit_by: torch.Tensor | None) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """``in_order_within`` for a mostly tight buffer: every row sorted by (group, rank, column) packed in one
-    integer, non-tight entries in group N (after all others, with a budget of -1); the sorted values give
-    back each entry's column and group, and a running sum along the row minus the sum before each group's
-    first entry is that group's running total."""
+    integer, the non-tight entries behind the tight ones (read back as group N, where nothing fits); the
+    sorted values give back each entry's column and group, and a running sum along the row minus the sum
+    before each group's first entry is that group's running total."""
     batch, width = group.shape
     device = group.device
     col_bits, key_bits, _ = _row_key_bits(n_sats, key_span, width)
@@ -470,9 +470,9 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     counters["completed_common"] += completed - completed_burst
     counters["slot_completed"] = completed
 
-    # a stored mission (holder < N) whose deadline is the next slot expires unless it was downlinked; the
-    # buffer's used columns are updated in place (holder and volume are views of them)
-    # (holder < n is the stored test before and after the relays: an accepted entry's receiver is < n too)
+    # a stored mission (holder < N, before and after the relays: a receiver is < N too) whose deadline is the
+    # next slot expires unless it was downlinked; the used columns are updated in place (holder and volume
+    # are views of them)
     gone = ((state["deadline"][:, :used] <= state["t"][:, None] + 1) & (holder < n)) | downlinked
     expired = gone ^ downlinked
     n_expired = expired.sum(1)
