@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from hicms.env import dynamics
-from hicms.env.dynamics import UNITS, Cost, at_entries, in_order_within, sort_order
+from hicms.env.dynamics import UNITS, Cost, at_entries, in_order_within, queues_within, sort_order
 
 
 @pytest.mark.parametrize("size", [0, 1, 2, 7, 1000])
@@ -58,13 +58,10 @@ def reference_admission(part, group, key, costs, limit, n_sats):
 
 
 @pytest.mark.parametrize("seed", range(12))
-@pytest.mark.parametrize(("row_sort_share", "key_bits"), [(0.0, None), (2.0, None), (0.0, 53), (0.0, 54), (0.0, 58)])
-def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_share, key_bits, monkeypatch):
-    """Both admission paths: whole rows sorted (share 0: always) and the tight entries gathered (share 2:
-    never rows; and key bounds too wide for the rows' 63-bit packing, which fall back to it). With 5
-    satellites (groups up to 11: 4 bits) and 40 columns (6 bits), a 2^53 key bound packs into exactly 63
-    bits; 2^54 does not."""
-    monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", row_sort_share)
+@pytest.mark.parametrize("key_bits", [None, 40, 58])
+def test_in_order_within_matches_the_entry_by_entry_reference(seed, key_bits):
+    """Ranks dense or spread over wide bounds (the flat sort packs (segment, rank, position) in 63 bits where
+    it can, and sorts with torch otherwise)."""
     gen = torch.Generator().manual_seed(seed)
     batch, width, n_sats, spare = 3, 40, 5, 7
 
@@ -109,32 +106,70 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed, row_sort_sha
     torch.testing.assert_close(sums[2], unfit, rtol=0, atol=1e-9)
 
 
+def random_queues(gen, batch, width, n_sats, volume):
+    """A buffer of whole queues as the state keeps it: holders (N on ~20 % free entries), unique ranks, and
+    each satellite's entry count and summed volume (in buffer order, as ``occupancy`` sums it)."""
+    holder = torch.randint(0, n_sats, (batch, width), generator=gen)
+    holder[torch.rand(batch, width, generator=gen) < 0.2] = n_sats
+    key = torch.stack([torch.randperm(width, generator=gen) for _ in range(batch)])
+    counts = torch.zeros(batch, n_sats + 1, dtype=torch.long).scatter_add_(1, holder, torch.ones_like(holder))
+    totals = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, holder, volume)
+    active = torch.rand(batch, n_sats, generator=gen) < 0.8
+    return holder, key, counts[:, :n_sats], totals[:, :n_sats], active
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize(("row_sort_share", "key_bits"), [(0.0, None), (2.0, None), (0.0, 54), (0.0, 55)])
+def test_queues_within_matches_the_entry_by_entry_reference(seed, row_sort_share, key_bits, monkeypatch):
+    """Both paths of the sender admission: whole queues sorted by (holder, rank, column) (share 0: always)
+    and the general admission (share 2; and keys too wide for the 63-bit packing). With 5 satellites
+    (holders up to 5: 3 bits) and 40 columns (6 bits), a 2^54 key bound packs into exactly 63 bits; 2^55
+    does not."""
+    monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", row_sort_share)
+    gen = torch.Generator().manual_seed(200 + seed)
+    batch, width, n_sats = 3, 40, 5
+    volume = torch.randint(1, 4, (batch, width), generator=gen).double() * 0.5
+    holder, key, counts, totals, active = random_queues(gen, batch, width, n_sats, volume)
+    key_span = width if key_bits is None else 2**key_bits
+    if key_bits is not None:  # ranks spread over the whole bound, its largest value taken: the high bits count
+        key = key * (key_span // width)
+        key[key == key.max(1, keepdim=True).values] = key_span - 1
+    limit = totals * torch.rand(batch, n_sats, generator=gen).double() * 1.4
+    # one active queue whose budget is exactly its first two missions in serving order
+    g = int(torch.bincount(holder[0][holder[0] < n_sats], minlength=n_sats).argmax())
+    active[0, g] = True
+    members = [w for w in torch.argsort(key[0]).tolist() if int(holder[0, w]) == g]
+    limit[0, g] = float(volume[0, members[0]] + volume[0, members[1]])
+    assert len(members) >= 3
+    cost = Cost(volume, units=(volume * UNITS).round().long())
+    sent, sent_volume = queues_within(holder, key, cost, limit, active, counts, totals, n_sats, key_span)
+    part = torch.cat((active, torch.zeros(batch, 1, dtype=torch.bool)), 1).gather(1, holder)
+    expected = reference_admission(part, holder, key, [volume], [limit], n_sats)
+    assert torch.equal(sent, expected)
+    assert sent[0, members].tolist()[:3] == [True, True, False]
+    fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, holder, torch.where(sent, volume, 0.0))
+    torch.testing.assert_close(sent_volume, fitted[:, :n_sats], rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("seed", range(6))
-def test_both_admission_paths_agree_bit_for_bit(seed, monkeypatch):
-    """The rows path and the gathered-entries path give the same mask and bitwise the same sums (float sums
-    of the same entries in the same order), so which one runs cannot change a rollout."""
+def test_both_sender_paths_agree_bit_for_bit(seed, monkeypatch):
+    """Whole queues sorted and the general admission give the same mask and bitwise the same sums (float
+    sums of the same entries in the same order), so which one runs, which depends on the whole batch,
+    cannot change a scenario's rollout."""
     gen = torch.Generator().manual_seed(100 + seed)
     batch, width, n_sats = 4, 240, 4  # long queues: a different summation order would show in the bits
-    part = torch.rand(batch, width, generator=gen) < 0.8
-    group = torch.where(part, torch.randint(0, n_sats, (batch, width), generator=gen), n_sats)
-    key = torch.stack([torch.randperm(width, generator=gen) for _ in range(batch)])
     volume = torch.rand(batch, width, generator=gen).double() * 3  # not multiples of a power of two
-    rate = torch.rand(batch, n_sats + 1, generator=gen).double() + 0.5
-    sender = torch.randint(0, n_sats, (batch, width), generator=gen)
-    totals = [torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(part, c, 0.0))
-              [:, :n_sats] for c in (volume, volume * rate.gather(1, sender))]
-    limit = [t * (torch.rand(batch, n_sats, generator=gen).double() * 0.6 + 0.7) for t in totals]
-    costs = [Cost(volume, units=(volume * UNITS).round().long()), Cost(volume, table=rate, index=sender)]
+    holder, key, counts, totals, active = random_queues(gen, batch, width, n_sats, volume)
+    limit = totals * (torch.rand(batch, n_sats, generator=gen).double() * 0.6 + 0.7)
+    cost = Cost(volume, units=(volume * UNITS).round().long())
     results = []
     for share in (0.0, 2.0):
         monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", share)
-        results.append(in_order_within(part, group, key, costs, limit, [t.clone() for t in totals], n_sats, width,
-                                       unfit_by=sender))
-    (fits_rows, sums_rows), (fits_entries, sums_entries) = results
-    assert torch.equal(fits_rows, fits_entries)
-    assert 0 < int(fits_rows.sum()) < int(part.sum())  # some groups stop part way
-    for a, b in zip(sums_rows, sums_entries, strict=True):
-        assert torch.equal(a.view(torch.int64), b.view(torch.int64))
+        results.append(queues_within(holder, key, cost, limit, active, counts, totals, n_sats, width))
+    (sent_rows, sum_rows), (sent_general, sum_general) = results
+    assert torch.equal(sent_rows, sent_general)
+    assert 0 < int(sent_rows.sum()) < int((holder < n_sats).sum())  # some queues stop part way
+    assert torch.equal(sum_rows.view(torch.int64), sum_general.view(torch.int64))
 
 
 def test_cost_rejects_units_with_a_rate_table():

@@ -22,7 +22,7 @@ from tiny_scenarios import one_intra_op_thread  # noqa: F401 (autouse fixture)
 from torchrl.envs.utils import check_env_specs
 
 from hicms.config import ACTION_STRUCTURES, ConfigError, EnvSetup, compose, env_setup, plan_config
-from hicms.env import CmsEnv, make_env
+from hicms.env import CmsEnv, dynamics, make_env
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 
 SCENARIOS = ("k2", "k3", "k4", "k5", "k6")
@@ -151,11 +151,13 @@ def assert_resources_within_bounds(env: CmsEnv) -> None:
     deadlines = torch.zeros(env.batch_size[0], n + 1, dtype=torch.long).scatter_add_(
         1, holder, torch.where(stored, state["deadline"], 0))
     assert bool((holder[:, env.used_columns:] == n).all()), "a stored mission lies beyond the used-column bound"
-    # each stored mission carries its class's volume, in Gbit and in whole bits; free entries hold no volume
+    # each stored mission carries its class's volume, in Gbit and in whole bits; a free entry (the scratch
+    # column aside) carries a deadline no slot reaches
     class_volume = tables.class_volume.double()[state["cls"]]
     assert torch.equal(state["volume"][stored], class_volume[stored])
     assert torch.equal(state["units"][stored], (class_volume[stored] * 1e9).round().long())
-    assert bool((state["volume"][~stored] == 0).all())
+    free = ~stored[:, :-1]
+    assert bool((state["deadline"][:, :-1][free] == dynamics.FREE_DEADLINE).all()), "a free entry can expire"
     assert torch.equal(state["stored_count"], count[:, :-1]), "maintained mission counts drifted"
     assert torch.equal(state["deadline_sum"], deadlines[:, :-1]), "maintained deadline sums drifted"
     assert torch.allclose(state["stored_gbit"], storage[:, :-1], atol=1e-9), "maintained storage drifted"
@@ -383,6 +385,27 @@ def test_partial_reset_leaves_the_other_entries_untouched():
         assert_same_td(td[1:2].exclude("_reset"), ref[1:2], f"entry 1 at slot {slot}")
         td = reset_one.step(observation_policy(reset_one, td))["next"]
         ref = control.step(observation_policy(control, ref))["next"]
+
+
+@pytest.mark.parametrize("structure", ["hierarchical", "flat"])
+def test_rollouts_hand_out_ordinary_tensors_that_autograd_accepts(structure):
+    """The simulator's state is advanced under ``torch.inference_mode``; nothing it hands out may be an
+    inference tensor, or a loss over a stored rollout could not backpropagate (and the state stays its own:
+    it cannot be written outside inference mode)."""
+    env = env_for("k2", 6, "common", structure, batch=2)
+    first = env.reset()
+    rollout = env.rollout(4, env.rand_action, tensordict=first, auto_reset=False)
+    for td in (first, rollout):
+        leaves = [key for key, value in td.items(True, True) if value.is_inference()]
+        assert leaves == [], f"inference tensors handed out: {leaves}"
+    obs = rollout["next", "cs", "observation"]
+    weight = torch.ones(obs.shape[-1], requires_grad=True)
+    reward = rollout["next", "cs", "reward"]
+    ((obs * weight).sum() + reward.sum() * 0).backward()  # the observation is saved for backward
+    assert weight.grad is not None and float(weight.grad.abs().sum()) > 0
+    assert env.state["battery_j"].is_inference()
+    with pytest.raises(RuntimeError, match="[Ii]nference"):
+        env.state["battery_j"][0, 0] = 0.0
 
 
 @pytest.mark.parametrize("antennas", [None, 1])

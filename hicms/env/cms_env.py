@@ -203,19 +203,20 @@ class CmsEnv(EnvBase):
             self._pools[b] = self._draw_pool(b)
             self._seeds[b] += b_size
         self._stack_pools()
-        if self._state is not None:
-            self._state = self._resized(self._state, self._max_alive)
-        width = self._max_alive if self._state is None else self._state["holder"].shape[1] - 1
-        fresh = dynamics.new_state(b_size, self.plan.n_sats, width, self.device)
-        fresh["battery_j"][:] = self.tables.battery_max * self.setup.resources.initial_battery_fraction
-        if self._state is None:
-            self._state = fresh
-        else:
-            dev_mask = mask.to(self.device)
-            self._state[dev_mask] = fresh[dev_mask]
-        self._reset_counters(mask.to(self.device))
-        self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters,
-                                      rows=mask.to(self.device))
+        with torch.inference_mode():  # the simulator's own state: see ``_step``
+            if self._state is not None:
+                self._state = self._resized(self._state, self._max_alive)
+            width = self._max_alive if self._state is None else self._state["holder"].shape[1] - 1
+            fresh = dynamics.new_state(b_size, self.plan.n_sats, width, self.device)
+            fresh["battery_j"][:] = self.tables.battery_max * self.setup.resources.initial_battery_fraction
+            if self._state is None:
+                self._state = fresh
+            else:
+                dev_mask = mask.to(self.device)
+                self._state[dev_mask] = fresh[dev_mask]
+            self._reset_counters(mask.to(self.device))
+            self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters,
+                                          rows=mask.to(self.device))
         out = self._observe(bms_active=None)
         done = torch.zeros(b_size, 1, dtype=torch.bool, device=self.device)
         self._write_done(out, done)
@@ -229,7 +230,7 @@ class CmsEnv(EnvBase):
         pad = width - current
         for name in dynamics.BUFFERS:
             value = state[name]
-            fill = self.plan.n_sats if name == "holder" else 0
+            fill = {"holder": self.plan.n_sats, "deadline": dynamics.FREE_DEADLINE}.get(name, 0)
             extra = torch.full((value.shape[0], pad), fill, dtype=value.dtype, device=value.device)
             state.set(name, torch.cat((value[:, :current], extra, value[:, current:]), 1), inplace=False)
         return state
@@ -247,9 +248,14 @@ class CmsEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         choice, bms_active = self._choices(tensordict)
-        out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas, self._key_span,
-                                 used=self._used)
-        self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters, used=self._used)
+        # the simulator's state and counters are inference tensors, advanced under inference mode, which skips
+        # autograd's bookkeeping on each of the step's ~500 small ops (~15 % of the step on CPU); everything
+        # handed out (observations, rewards, metrics) is computed outside it, so a rollout's tensors stay
+        # ordinary ones that a loss can backpropagate through
+        with torch.inference_mode():
+            out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas,
+                                     self._key_span, used=self._used)
+            self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters, used=self._used)
         scale = self.setup.env.reward_scale_gbit
         if self.setup.env.reward == "team":
             team = (out["downlinked_gbit"].sum(1) - out["rejected_gbit"].sum(1)) / self.plan.n_sats
@@ -319,20 +325,21 @@ class CmsEnv(EnvBase):
         return action
 
     # ----------------------------------------------------------------- observations
-    def _satellite_state(self) -> torch.Tensor:
-        """Per-satellite (B~, E~, Ce~, Rs~) [B, N, 4], normalised and clipped to [0, 2] (docs/model.md)."""
+    def _feature_table(self) -> torch.Tensor:
+        """Per-satellite (B~, E~, Ce~, Rs~), normalised and clipped to [0, 2] (docs/model.md), feature-major
+        [B, 4, N + 1] with a zero column N for absent relays: every observation entry is one index_select of
+        it. Each feature is written in place into its row."""
         state, tables = self._state, self.tables
+        n = self.plan.n_sats
+        table = torch.zeros(self.batch_size[0], FEATURES, n + 1, device=self.device)
         t = state["t"].clamp(max=self.plan.n_slots - 1)
         count = state["stored_count"]
-        storage = state["stored_gbit"].float()
+        torch.div(state["stored_gbit"].float(), tables.storage_max, out=table[:, 0, :n])
+        torch.div(state["battery_j"], tables.battery_min + tables.nominal_j, out=table[:, 1, :n])
+        torch.div(tables.sgl_mean_rate_mbps[t], tables.sgl_ref_rate_mbps, out=table[:, 2, :n])
         mean_remaining = (state["deadline_sum"] - state["t"][:, None] * count) / count.clamp_min(1)
-        energy = state["battery_j"] / (tables.battery_min + tables.nominal_j)
-        feats = torch.stack(
-            (storage / tables.storage_max, energy.float(), tables.sgl_mean_rate_mbps[t] / tables.sgl_ref_rate_mbps,
-             mean_remaining / tables.max_survival),
-            -1,
-        )
-        return feats.clamp(0.0, 2.0)
+        torch.div(mean_remaining, tables.max_survival, out=table[:, 3, :n])
+        return table.clamp_(0.0, 2.0)
 
     def _build_observation_tables(self) -> None:
         """Everything in an observation that depends only on the slot or the topology, computed once: the
@@ -364,9 +371,7 @@ class CmsEnv(EnvBase):
 
     def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
         b_size = self.batch_size[0]
-        feats = self._satellite_state()  # [B, N, 4]
-        # [B, 4 x (N + 1)]: feature-major, with a zero column N per feature for absent relays
-        table = torch.nn.functional.pad(feats.transpose(1, 2), (0, 1)).reshape(b_size, -1)
+        table = self._feature_table().view(b_size, -1)  # [B, 4 x (N + 1)]
         t = self._state["t"].clamp(max=self.plan.n_slots - 1)
         out = TensorDict({}, batch_size=[b_size], device=self.device)
         self._masks = {}
@@ -434,7 +439,8 @@ class CmsEnv(EnvBase):
     # ----------------------------------------------------------------- introspection for tests and baselines
     @property
     def state(self) -> TensorDict:
-        """The live simulator state (buffers, battery, slot); read-only by convention."""
+        """The live simulator state (buffers, battery, slot): inference tensors, so read-only outside
+        ``torch.inference_mode`` (``.clone()`` gives an ordinary copy)."""
         return self._state
 
     @property

@@ -75,7 +75,7 @@ class Cost:
     """A per-entry cost [B, W] (Gbit or J) for ``in_order_within``: ``value``, times ``table.gather(1, index)``
     when a per-satellite rate table [B, N + 1] applies; or ``value`` with ``units``, the same cost in integer
     units stored with the entry, so the step need not round it. Looked up at the tight entries only, or along
-    whole sorted rows where most of the buffer is tight (``_fit_rows``)."""
+    whole sorted rows of whole queues (``queues_within``)."""
 
     value: torch.Tensor
     units: torch.Tensor | None = None
@@ -87,9 +87,6 @@ class Cost:
             raise ValueError("Cost: units are those of value itself; they cannot be given with a rate table")
         if (self.table is None) != (self.index is None):
             raise ValueError("Cost: a rate table needs the index of each entry's row in it, and only then")
-
-
-ROW_SORT_SHARE = 0.5  # tight share of the buffer above which whole rows are sorted (docs/performance.md)
 
 
 def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, costs: list[Cost],
@@ -108,92 +105,26 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
     index (only tight entries can fail, so this needs no pass over the buffer). Totals and budgets are finite
     (masks are applied as products).
 
-    A group whose totals fit every budget takes all its entries; only the others ("tight" groups) are sorted
-    by (group, rank). Their running sums are integers (cost x 1e9, rounded: whole bits of a Gbit, whole
-    nanojoules of a joule) compared with the floored budget, so they are exact: no summation order, and so
-    no batch composition, can change a decision, and a mission that exactly fills a budget fits. Where most
-    of the buffer is tight (a sender's queue late in an episode), each scenario's row is sorted whole, the
-    others behind the tight groups; otherwise the tight entries are gathered and sorted alone.
+    A group whose totals fit every budget takes all its entries; only the others ("tight" groups) are
+    gathered into one flat list sorted by (scenario, group, rank), and per segment the running total before
+    its first entry comes from a small per-segment table. The running sums are integers (cost x 1e9,
+    rounded: whole bits of a Gbit, whole nanojoules of a joule) compared with the floored budget, so they are
+    exact: no summation order, and so no batch composition, can change a decision, and a mission that
+    exactly fills a budget fits. The float sums add the fitting entries in serving order.
     """
     batch, width = group.shape
-    over = torch.zeros(batch, n_sats + 1, dtype=torch.bool, device=group.device)
+    device = group.device
+    over = torch.zeros(batch, n_sats + 1, dtype=torch.bool, device=device)
     for total, budget in zip(totals, limit, strict=True):
         over[:, :n_sats] |= total > budget
     tight = over.gather(1, group) & part
     fits = part ^ tight
     sums = [total * ~over[:, :n_sats] for total in totals]  # a product: torch.where is slow on CPU
-    n_tight = int(tight.sum())
-    if n_tight == 0:
+    row, col = tight.nonzero(as_tuple=True)
+    if row.numel() == 0:
         if unfit_by is not None:
             sums.append(torch.zeros_like(sums[0]))
         return fits, sums
-    if n_tight > ROW_SORT_SHARE * tight.numel() and _row_key_bits(n_sats, key_span, width)[2] <= 63:
-        return _fit_rows(tight, fits, sums, group, key, costs, limit, n_sats, key_span, unfit_by)
-    return _fit_entries(tight, fits, sums, group, key, costs, limit, n_sats, key_span, unfit_by)
-
-
-def _row_key_bits(n_sats: int, key_span: int, width: int) -> tuple[int, int, int]:
-    """Bits of ``_fit_rows``'s packed key: column, rank, and in all with the group (up to 2N + 1)."""
-    col_bits, key_bits = max((width - 1).bit_length(), 1), max((key_span - 1).bit_length(), 1)
-    return col_bits, key_bits, (2 * n_sats + 1).bit_length() + key_bits + col_bits
-
-
-def _budget_units(budget: torch.Tensor, extra: int) -> torch.Tensor:
-    """[B, N] budgets in floored integer units, with one more column of ``extra`` for the last group."""
-    return torch.cat(((budget * UNITS).floor().long(), torch.full_like(budget[:, :1], extra, dtype=torch.long)), 1)
-
-
-def _fit_rows(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor], group: torch.Tensor,
-              key: torch.Tensor, costs: list[Cost], limit: list[torch.Tensor], n_sats: int,
-              key_span: int, unfit_by: torch.Tensor | None) -> tuple[torch.Tensor, list[torch.Tensor]]:
-    """``in_order_within`` for a mostly tight buffer: every row sorted by (group, rank, column) packed in one
-    integer, the non-tight entries behind the tight ones (read back as group N, where nothing fits); the
-    sorted values give back each entry's column and group, and a running sum along the row minus the sum
-    before each group's first entry is that group's running total."""
-    batch, width = group.shape
-    device = group.device
-    col_bits, key_bits, _ = _row_key_bits(n_sats, key_span, width)
-    # non-tight entries go to groups N + 1 and above (after every tight one), by an add rather than a where
-    packed = torch.add((key << col_bits) | torch.arange(width, device=device), group, alpha=1 << (col_bits + key_bits))
-    packed.add_(~tight, alpha=(n_sats + 1) << (col_bits + key_bits))
-    if device.type == "cpu":  # numpy sorts values alone, about twice as fast as torch.sort (docs/performance.md)
-        packed = torch.from_numpy(np.sort(packed.numpy(), axis=1))
-    else:
-        packed = torch.sort(packed, dim=1).values
-    order = packed & ((1 << col_bits) - 1)
-    sorted_group = (packed >> (col_bits + key_bits)).clamp_(max=n_sats)
-    ok, picked = None, []
-    for cost, budget in zip(costs, limit, strict=True):
-        value = cost.value.gather(1, order)
-        if cost.table is not None:
-            value = value * cost.table.gather(1, cost.index.gather(1, order))
-        units = (value * UNITS).round().long() if cost.units is None else cost.units.gather(1, order)
-        running = units.cumsum(1)
-        per_group = torch.zeros(batch, n_sats + 1, dtype=torch.long, device=device).scatter_add_(1, sorted_group, units)
-        threshold = _budget_units(budget, -1) + per_group.cumsum(1) - per_group
-        within = running <= threshold.gather(1, sorted_group)
-        ok = within if ok is None else ok.logical_and_(within)
-        picked.append(value)
-    ok &= sorted_group < n_sats  # whatever the costs of entries outside the admission, they do not fit here
-    fits |= torch.zeros_like(fits).scatter_(1, order, ok)
-    for total, value in zip(sums, picked, strict=True):
-        fitted = torch.zeros(batch, n_sats + 1, dtype=total.dtype, device=device)
-        total += fitted.scatter_add_(1, sorted_group, value * ok)[:, :n_sats]
-    if unfit_by is not None:
-        unfit = torch.zeros(batch, n_sats + 1, dtype=picked[0].dtype, device=device)
-        unfit.scatter_add_(1, unfit_by.gather(1, order), picked[0] * ((sorted_group < n_sats) ^ ok))
-        sums.append(unfit[:, :n_sats])
-    return fits, sums
-
-
-def _fit_entries(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tensor], group: torch.Tensor,
-                 key: torch.Tensor, costs: list[Cost], limit: list[torch.Tensor], n_sats: int,
-                 key_span: int, unfit_by: torch.Tensor | None) -> tuple[torch.Tensor, list[torch.Tensor]]:
-    """``in_order_within`` for a few tight entries: gathered into one flat list sorted by (scenario, group,
-    rank); per segment, the running total before its first entry comes from a small per-segment table."""
-    batch, width = group.shape
-    device = group.device
-    row, col = tight.nonzero(as_tuple=True)
     segs = n_sats + 1
     segments = batch * segs
     segment = row * segs + at_entries(group, row, col)
@@ -209,7 +140,8 @@ def _fit_entries(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tenso
             value = value * at_entries(cost.table, row, at_entries(cost.index, row, col))
         units = (value * UNITS).round().long() if cost.units is None else at_entries(cost.units, row, col)
         running = units.cumsum(0)
-        threshold = _budget_units(budget, 0).view(-1) + running.index_select(0, first) - units.index_select(0, first)
+        floored = torch.cat(((budget * UNITS).floor().long(), torch.zeros_like(budget[:, :1], dtype=torch.long)), 1)
+        threshold = floored.view(-1) + running.index_select(0, first) - units.index_select(0, first)
         ok &= running <= threshold.index_select(0, segment)
         picked.append(value)
     fits.view(-1).index_put_((row * width + col,), ok)  # tight entries are False in ``fits`` so far
@@ -223,11 +155,73 @@ def _fit_entries(tight: torch.Tensor, fits: torch.Tensor, sums: list[torch.Tenso
     return fits, sums
 
 
+ROW_SORT_SHARE = 0.5  # tight share of the buffer above which whole queues are sorted (docs/performance.md)
+
+
+def _queue_key_bits(n_sats: int, key_span: int, width: int) -> tuple[int, int, int]:
+    """Bits of ``queues_within``'s packed key: column, rank, and in all with the holder (up to N)."""
+    col_bits, key_bits = max((width - 1).bit_length(), 1), max((key_span - 1).bit_length(), 1)
+    return col_bits, key_bits, n_sats.bit_length() + key_bits + col_bits
+
+
+QUEUE_BIG = 1 << 62  # a budget no queue reaches: sums of whole bits over one row stay far below 2**62
+
+
+def queues_within(holder: torch.Tensor, key: torch.Tensor, cost: Cost, limit: torch.Tensor, active: torch.Tensor,
+                  counts: torch.Tensor, totals: torch.Tensor, n_sats: int,
+                  key_span: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """``in_order_within`` for whole queues: every active satellite offers all the entries it holds, in
+    serving order while its budget lasts. ``holder`` [B, W] (N on free entries), ``key`` their ranks,
+    ``cost`` with integer ``units``, ``limit`` [B, N] budgets (in ``cost.value``'s unit), ``active`` [B, N]
+    bool, ``counts`` [B, N] how many entries each satellite holds and ``totals`` [B, N] their summed cost
+    (the state keeps both per satellite). Returns the bool [B, W] mask and the [B, N] cost sent: the same,
+    bit for bit, as ``in_order_within`` with ``part = active[holder]``, which it runs where little of the
+    buffer is tight (or the packed key would not fit 63 bits).
+
+    Knowing each queue's length saves most of the general case's passes over the buffer: each row is
+    sorted by (holder, rank, column) packed in one integer, with no tight mask; the sorted values give back
+    each entry's column and holder, each queue starts at the count of the entries before it, and a running
+    sum along the row minus the sum before the queue's start is the queue's running total."""
+    over = (totals > limit) & active
+    batch, width = holder.shape
+    col_bits, key_bits, bits = _queue_key_bits(n_sats, key_span, width)
+    if int((counts * over).sum()) <= ROW_SORT_SHARE * holder.numel() or bits > 63:
+        part = torch.cat((active, torch.zeros_like(active[:, :1])), 1).gather(1, holder)
+        sent, (sent_cost,) = in_order_within(part, holder, key, [cost], [limit], [totals * active], n_sats, key_span)
+        return sent, sent_cost
+    device = holder.device
+    shift = col_bits + key_bits
+    packed = torch.add((key << col_bits) | torch.arange(width, device=device), holder, alpha=1 << shift)
+    if device.type == "cpu":  # numpy sorts values alone, about twice as fast as torch.sort (docs/performance.md)
+        packed = torch.from_numpy(np.sort(packed.numpy(), axis=1))
+    else:
+        packed = torch.sort(packed, dim=1).values
+    order = packed & ((1 << col_bits) - 1)
+    sorted_holder = packed >> shift
+    running = cost.units.gather(1, order).cumsum(1)
+    start = counts.cumsum(1) - counts  # each queue's first position in the sorted row; free entries last
+    before = running.gather(1, (start - 1).clamp_min(0)) * (start > 0)
+    # a queue that fits whole takes everything, an inactive one nothing (costs are >= 0), free entries nothing
+    budget = torch.where(over, (limit * UNITS).floor().long(), torch.where(active, QUEUE_BIG, -1))
+    threshold = torch.cat((before + budget, torch.full_like(before[:, :1], -1)), 1)
+    within = running <= threshold.gather(1, sorted_holder)
+    sent = torch.zeros_like(holder, dtype=torch.bool).scatter_(1, order, within)
+    # the float sum of what a tight queue sends, added in serving order as in ``in_order_within``
+    value = cost.value.gather(1, order) * within
+    fitted = torch.zeros(batch, n_sats + 1, dtype=value.dtype, device=device).scatter_add_(1, sorted_holder, value)
+    return sent, torch.where(over, fitted[:, :n_sats], totals * active)
+
+
+FREE_DEADLINE = 1 << 40  # a free entry's deadline: no slot reaches it, so the expiry test needs no holder test
+# (and 2**40 times any buffer width below 2**22 still fits the scatter of deadline sums into the free column)
+
+
 def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> TensorDict:
     """Empty buffers; ``width`` W + 1 entries, the last one a scratch slot that always stays free.
-    ``volume`` (Gbit, float64, 0 on free entries) duplicates ``class_volume[cls]`` so the step need not look
-    it up, in the precision of the per-satellite sums, and ``units`` the same volume in whole bits for the
-    exact admission sums (left as it is on free entries, which never take part);
+    ``deadline`` is ``FREE_DEADLINE`` on free entries (so expiry needs no holder test); ``volume`` (Gbit,
+    float64) duplicates ``class_volume[cls]`` so the step need not look it up, in the precision of the
+    per-satellite sums, and ``units`` the same volume in whole bits for the exact admission sums (both left
+    as they are on free entries, which never take part and whose sums land in the discarded column N);
     ``stored_gbit``, ``stored_count`` and ``deadline_sum`` [B, N] are each satellite's stored volume, mission
     count and sum of deadlines, kept current by the step and by collection so that neither collection nor
     the observation rescans the buffer."""
@@ -239,7 +233,7 @@ def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> Tens
             "holder": torch.full((batch, width + 1), n_sats, **long),
             "origin": torch.zeros(batch, width + 1, **long),
             "cls": torch.zeros(batch, width + 1, **long),
-            "deadline": torch.zeros(batch, width + 1, **long),
+            "deadline": torch.full((batch, width + 1), FREE_DEADLINE, **long),
             "key": torch.zeros(batch, width + 1, **long),
             "volume": torch.zeros(batch, width + 1, dtype=torch.float64, device=device),
             "units": torch.zeros(batch, width + 1, **long),
@@ -328,24 +322,28 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     else:
         rows_index = torch.arange(batch, device=t.device)
         now = {name: value[rows_index, slot] for name, value in arrivals.items()}
+    count = now["count"] * active
+    # only as many arrival columns as this slot's busiest scenario has (views of the padded table)
+    arriving = max(int(count.max()), 1)
+    now.update({name: now[name][..., :arriving] for name in ("fields", "volume", "cum_volume", "units")})
     origin, cls, deadline, key = now["fields"].unbind(1)
     volume = now["volume"]
-    count = now["count"] * active
-    max_new = volume.shape[1]
-    valid = torch.arange(max_new, device=t.device) < count[:, None]
+    valid = torch.arange(arriving, device=t.device) < count[:, None]
     free = tables.storage_max - state["stored_gbit"]
     accept = (now["cum_volume"] <= free.gather(1, origin)) & valid
 
     holder = state["holder"]
     width = holder.shape[1] - 1
-    # the j-th lowest free column for j < max_new, by bisection on the running count of free columns (the
-    # scratch column stands in when a row has fewer); columns from ``used`` on are free, so the first
-    # ``used + max_new`` columns hold every column wanted
-    scan = width if used is None else min(width, used + max_new)
-    free_count = (holder[:, :scan] == n).cumsum(1)
-    wanted = torch.arange(1, max_new + 1, device=t.device).expand(batch, -1).contiguous()
-    free_pos = torch.searchsorted(free_count, wanted).clamp(max=width)
-    rank = (accept.cumsum(1) - 1).clamp(0, max_new - 1)
+    # the j-th lowest free column for j < ``arriving``: each free column scattered to its rank (from 1) among
+    # the free columns, taken columns to 0; the scratch column stands in when a row has fewer. Columns from
+    # ``used`` on are free, so the first ``used + arriving`` columns hold every column wanted
+    scan = width if used is None else min(width, used + arriving)
+    is_free = holder[:, :scan] == n
+    free_rank = is_free.cumsum(1).mul_(is_free)
+    columns = torch.arange(scan, device=t.device).expand(batch, -1)
+    free_pos = torch.full((batch, max(scan, arriving) + 1), width, dtype=torch.long, device=t.device)
+    free_pos = free_pos.scatter_(1, free_rank, columns)[:, 1:arriving + 1]
+    rank = (accept.cumsum(1) - 1).clamp(0, arriving - 1)
     pos = torch.where(accept, free_pos.gather(1, rank), width)
     volume64 = volume.double()
     for name, value in (("origin", origin), ("cls", cls), ("deadline", deadline), ("key", key),
@@ -354,7 +352,6 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     into = torch.where(accept, origin, n)  # the new holder, and the satellite the arrival adds to
     holder.scatter_(1, pos, into)
     holder[:, width] = n
-    state["volume"][:, width] = 0.0
     for name, values in (("stored_gbit", volume64), ("stored_count", accept.long()), ("deadline_sum", deadline)):
         added = torch.zeros(batch, n + 1, dtype=values.dtype, device=t.device).scatter_add_(1, into, values)
         state[name] = state[name] + added[:, :n]
@@ -402,8 +399,12 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     battery = state["battery_j"]
 
     # per-satellite link decisions ([B, N])
-    rate = tables.rate_mbps[t].gather(2, choice[..., None])[..., 0]
-    target = tables.choice_target.expand(batch, -1, -1).gather(2, choice[..., None])[..., 0]
+    # each satellite's (choice) entry of the [N, L + 2] tables, and of this slot's [N, L + 2] rates: flat
+    # lookups (a gather along the last dim of an expanded or indexed table costs several times more)
+    n_choices = tables.choice_target.shape[1]
+    entry = torch.arange(0, n * n_choices, n_choices, device=choice.device) + choice
+    target = tables.choice_target.view(-1).index_select(0, entry.view(-1)).view(batch, n)
+    rate = tables.rate_mbps.view(-1).index_select(0, (entry + (t * (n * n_choices))[:, None]).view(-1)).view(batch, n)
     is_down = choice == 0
     if antennas is not None:
         is_down = limit_station_antennas(is_down, t, tables, antennas)
@@ -427,8 +428,8 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     # senders: each sending satellite's queue in serving order while capacity and energy last
     storage64 = state["stored_gbit"]
     volume_cost = Cost(volume, units=units)  # float64 volumes and whole-bit units kept in the state
-    sent, (sent64,) = in_order_within(fate != n, holder, key, [volume_cost], [send_limit],
-                                      [storage64 * sending], n, key_span)
+    sent, sent64 = queues_within(holder, key, volume_cost, send_limit, sending, state["stored_count"], storage64,
+                                 n, key_span)
     downlinked = sent & (fate == n + 1)
     offered = sent ^ downlinked
     sent_gbit = sent64.float()
@@ -470,17 +471,17 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     counters["completed_common"] += completed - completed_burst
     counters["slot_completed"] = completed
 
-    # a stored mission (holder < N, before and after the relays: a receiver is < N too) whose deadline is the
-    # next slot expires unless it was downlinked; the used columns are updated in place (holder and volume
-    # are views of them)
-    gone = ((state["deadline"][:, :used] <= state["t"][:, None] + 1) & (holder < n)) | downlinked
-    expired = gone ^ downlinked
-    n_expired = expired.sum(1)
+    # a stored mission whose deadline is the next slot expires unless it was downlinked; a freed entry gets a
+    # deadline no slot reaches. The used columns are updated in place (holder and deadline are views of them)
+    deadline = state["deadline"][:, :used]
+    gone = (deadline <= state["t"][:, None] + 1) | downlinked  # free entries' deadlines are never reached
+    n_expired = gone.sum(1) - completed
     counters["expired"] += n_expired
     counters["slot_expired"] = n_expired
-    free = torch.full((), n, dtype=holder.dtype, device=holder.device)  # masked_fill_ is slower than a where
+    # masked_fill_ is slower than a where with a 0-d value
+    free, never = (torch.full((), value, dtype=torch.long, device=holder.device) for value in (n, FREE_DEADLINE))
     torch.where(gone, free, torch.where(accepted, receiver, holder, out=holder), out=holder)
-    volume.mul_(~gone)
+    torch.where(gone, never, deadline, out=deadline)
     occupancy(state, n, used)
 
     harvest = tables.harvest_j[t]
