@@ -15,7 +15,6 @@ at B = 64.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import time
 
@@ -50,19 +49,14 @@ def masked_uniform_policy(env: CmsEnv):
     return policy
 
 
-def scaled_plan(plan: ContactPlan) -> ContactPlan:
-    """Mission totals scaled to a short plan's length: the paper's load per satellite and slot."""
+def scaled_totals(plan: ContactPlan) -> list[str]:
+    """Overrides that scale each domain's mission total to a short plan's length: the paper's load per
+    satellite and slot. (The env takes its mission loads from the config, not from the plan, so the totals
+    must be overrides: before the fifth session they were edited on the plan and ignored, and the mega rows
+    ran at 18x this load.)"""
     scale = plan.n_slots / PAPER_SLOTS
-    domains = [
-        dataclasses.replace(
-            d,
-            missions=dataclasses.replace(
-                d.missions, common_total=max(1, round(d.missions.common_total * scale))
-            ),
-        )
-        for d in plan.domains
-    ]
-    return dataclasses.replace(plan, domains=domains)
+    return [f"scenario.domains.{d.name}.missions.common_total={max(1, round(d.missions.common_total * scale))}"
+            for d in plan.domains]
 
 
 def time_run(env: CmsEnv, steps: int, warmup: int, budget_s: float) -> tuple[float, float, int]:
@@ -136,13 +130,13 @@ def main() -> None:
         print(f"  {rows[-1]['name']}: {rows[-1]['rate']:,.0f} agent-steps/s")
     if not args.skip_mega:
         t0 = time.perf_counter()
-        mega = scaled_plan(build_contact_plan(plan_config(compose(["scenario=mega", "time.n_slots=12"]))))
+        mega = build_contact_plan(plan_config(compose(["scenario=mega", "time.n_slots=12"])))
         print(
             f"mega plan: {mega.n_sats} satellites x {mega.n_slots} slots (totals scaled to 12 slots), "
             f"built in {time.perf_counter() - t0:.1f} s"
         )
         env = make_env(
-            ["scenario=mega", "time.n_slots=12", "env.batch_size=1", "env.check_actions=false"],
+            ["scenario=mega", "time.n_slots=12", "env.batch_size=1", "env.check_actions=false", *scaled_totals(mega)],
             plan=mega,
             device=args.device,
         )

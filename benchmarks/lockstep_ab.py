@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 import torch
-from bench_env import masked_uniform_policy, scaled_plan
+from bench_env import masked_uniform_policy, scaled_totals
 
 ROOT = Path(__file__).resolve().parent.parent
 WARMUP = 5  # slots per episode left out of the timing (1 for the 12-slot mega plan)
@@ -53,9 +53,7 @@ def make_env(package: str, batch: int | None):
     overrides = MEGA if batch is None else ["scenario=k3", f"env.batch_size={batch}", "env.check_actions=false"]
     plan = plans.build_contact_plan(config.plan_config(config.compose(overrides[:2] if batch is None else
                                                                       ["scenario=k3"])))
-    if batch is None:
-        plan = scaled_plan(plan)
-    return env_module.make_env(overrides, plan=plan)
+    return env_module.make_env(overrides + (scaled_totals(plan) if batch is None else []), plan=plan)
 
 
 def lockstep(envs: dict, episodes: int, warmup: int, seed: int = 0) -> dict[str, tuple[float, float, int]]:

@@ -126,6 +126,12 @@ def test_queues_within_matches_the_entry_by_entry_reference(seed, row_sort_share
     (holders up to 5: 3 bits) and 40 columns (6 bits), a 2^54 key bound packs into exactly 63 bits; 2^55
     does not."""
     monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", row_sort_share)
+    if row_sort_share == 0.0 and key_bits != 55:  # the queue path must run: the general admission may not
+
+        def general_admission(*args, **kwargs):
+            raise AssertionError("queues_within fell back to in_order_within")
+
+        monkeypatch.setattr(dynamics, "in_order_within", general_admission)
     gen = torch.Generator().manual_seed(200 + seed)
     batch, width, n_sats = 3, 40, 5
     volume = torch.randint(1, 4, (batch, width), generator=gen).double() * 0.5
@@ -158,7 +164,8 @@ def test_both_sender_paths_agree_bit_for_bit(seed, monkeypatch):
     cannot change a scenario's rollout."""
     gen = torch.Generator().manual_seed(100 + seed)
     batch, width, n_sats = 4, 240, 4  # long queues: a different summation order would show in the bits
-    volume = torch.rand(batch, width, generator=gen).double() * 3  # not multiples of a power of two
+    # full 53-bit mantissas (a float32 draw widened to float64 sums exactly, in any order, over 240 entries)
+    volume = torch.rand(batch, width, generator=gen, dtype=torch.float64) * 3
     holder, key, counts, totals, active = random_queues(gen, batch, width, n_sats, volume)
     limit = totals * (torch.rand(batch, n_sats, generator=gen).double() * 0.6 + 0.7)
     cost = Cost(volume, units=(volume * UNITS).round().long())

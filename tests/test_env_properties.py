@@ -387,6 +387,33 @@ def test_partial_reset_leaves_the_other_entries_untouched():
         ref = control.step(observation_policy(control, ref))["next"]
 
 
+def test_a_partial_reset_that_grows_the_buffer_keeps_every_mission_accounted_for():
+    """An entry reset onto missions that need a wider buffer grows it (``CmsEnv._resized``) under the entry
+    that goes on; the new columns are free entries, which must never be taken for expiring missions.
+
+    Bug pinned down: new columns filled with deadline 0 expire again every slot (``expired`` inflated, the
+    conservation law broken)."""
+    env = env_for("k2", 8, "common", "flat", batch=2)
+    n = env.plan.n_sats
+    few = {"created": torch.tensor([0, 1, 2]), "origin": torch.tensor([0, 1, 2]), "cls": torch.zeros(3, dtype=torch.long)}
+    env.script_missions([few, few])
+    td = env.reset()
+    width = env.state["holder"].shape[1]
+    for _ in range(2):
+        td = env.step(observation_policy(env, td))["next"]
+    many = {"created": torch.arange(120) % 3, "origin": torch.arange(120) % n, "cls": torch.zeros(120, dtype=torch.long)}
+    env.script_missions([many, few])
+    td.set("_reset", torch.tensor([[True], [False]]))
+    td = env.reset(td)
+    assert env.state["holder"].shape[1] > width + 40, "the buffer did not grow"
+    assert env.state["t"].tolist() == [0, 2]
+    for _ in range(5):
+        assert_resources_within_bounds(env)
+        td = env.step(observation_policy(env, td))["next"]
+        assert_conserved(td["metrics"], env.state)
+    assert int(td["metrics", "generated"][0]) == 120
+
+
 @pytest.mark.parametrize("structure", ["hierarchical", "flat"])
 def test_rollouts_hand_out_ordinary_tensors_that_autograd_accepts(structure):
     """The simulator's state is advanced under ``torch.inference_mode``; nothing it hands out may be an
@@ -498,6 +525,17 @@ def test_unchecked_actions_skip_the_mask_check():
     td = env.rand_action(td)
     td["cs", "action"][b, a] = action
     env.step(td)  # trusted: no check, no error
+
+
+@pytest.mark.parametrize("action", [-1, 99])
+def test_unchecked_out_of_range_actions_still_raise(action):
+    """Unchecked actions skip the mask check, but one outside the action set must not be read as another
+    satellite's or slot's table entry by the step's flat lookups."""
+    env = env_for("k2", 6, structure="flat", check_actions=False)
+    td = env.rand_action(env.reset())
+    td["cs", "action"][0, 0] = action
+    with pytest.raises(ValueError, match="outside"):
+        env.step(td)
 
 
 @pytest.mark.parametrize(

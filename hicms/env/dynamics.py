@@ -174,9 +174,10 @@ def queues_within(holder: torch.Tensor, key: torch.Tensor, cost: Cost, limit: to
     serving order while its budget lasts. ``holder`` [B, W] (N on free entries), ``key`` their ranks,
     ``cost`` with integer ``units``, ``limit`` [B, N] budgets (in ``cost.value``'s unit), ``active`` [B, N]
     bool, ``counts`` [B, N] how many entries each satellite holds and ``totals`` [B, N] their summed cost
-    (the state keeps both per satellite). Returns the bool [B, W] mask and the [B, N] cost sent: the same,
-    bit for bit, as ``in_order_within`` with ``part = active[holder]``, which it runs where little of the
-    buffer is tight (or the packed key would not fit 63 bits).
+    (the state keeps both per satellite). Returns the bool [B, W] mask and the [B, N] cost sent: the same
+    as ``in_order_within`` with ``part = active[holder]``, which it runs where little of the buffer is tight
+    (or the packed key would not fit 63 bits); on CPU bit for bit, float sums included (on CUDA the atomic
+    float sums of either have no fixed order; the decisions are exact on both).
 
     Knowing each queue's length saves most of the general case's passes over the buffer: each row is
     sorted by (holder, rank, column) packed in one integer, with no tight mask; the sorted values give back
@@ -402,6 +403,10 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     # each satellite's (choice) entry of the [N, L + 2] tables, and of this slot's [N, L + 2] rates: flat
     # lookups (a gather along the last dim of an expanded or indexed table costs several times more)
     n_choices = tables.choice_target.shape[1]
+    low, high = (int(x) for x in torch.aminmax(choice))
+    if low < 0 or high >= n_choices:  # a flat lookup would read another satellite's entry
+        raise ValueError(f"a satellite's choice lies outside [0, {n_choices - 1}] (choices {low}..{high}): an "
+                         f"out-of-range action reached the step (env.check_actions=false trusts the policy)")
     entry = torch.arange(0, n * n_choices, n_choices, device=choice.device) + choice
     target = tables.choice_target.view(-1).index_select(0, entry.view(-1)).view(batch, n)
     rate = tables.rate_mbps.view(-1).index_select(0, (entry + (t * (n * n_choices))[:, None]).view(-1)).view(batch, n)
