@@ -13,6 +13,7 @@ hicms.report`` reads these files.
 
 from __future__ import annotations
 
+import json
 import time
 import traceback
 from dataclasses import dataclass
@@ -114,10 +115,26 @@ def point_of(cfg: Any) -> dict[str, Any]:
             "panel": value(exp.get("panel")), "spec": to_container(exp)}
 
 
+def finished_result(job_dir: str | Path, overrides: list[str]) -> dict[str, Any] | None:
+    """The job's result.json when it finished (status ok) with these very overrides, else None."""
+    try:
+        record = json.loads((Path(job_dir) / RESULT_FILE).read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    same = isinstance(record, dict) and record.get("overrides") == list(overrides)
+    return record if same and record.get("status") == "ok" else None
+
+
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
-    """Train and/or evaluate one sweep point into ``job_dir``; returns (and writes) its result.json."""
+    """Train and/or evaluate one sweep point into ``job_dir``; returns (and writes) its result.json.
+
+    With ``train.resume=true`` a job that already finished with the same overrides is not run again: its
+    result stands (so a sweep restored from an archive, ``python -m hicms.report --archive``, goes on
+    where it stopped)."""
     job_dir = Path(job_dir)
     out = job_dir / RESULT_FILE
+    if OmegaConf.select(cfg, "train.resume", default=False) and (done := finished_result(job_dir, overrides)):
+        return done
     out.unlink(missing_ok=True)  # a stale result must not outlive a rerun that dies without writing one
     started = time.perf_counter()
     record: dict[str, Any] = {"experiment": None, "overrides": list(overrides)}

@@ -22,6 +22,7 @@ import json
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 from collections import defaultdict
@@ -797,6 +798,25 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
             "problems": problems, "experiments": [e.name for e in experiments]}
 
 
+def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
+    """Copy what a report needs from every sweep under ``runs_dir`` into ``dest``, in the same layout
+    (linked sweeps become folders): each sweep's multirun.yaml and each job's result.json and
+    .hydra/overrides.yaml, a few hundred kB per sweep, small enough to commit. The report of the archive is
+    the report of the runs, and a sweep restored from it with ``train.resume=true`` skips the finished jobs
+    (``hicms.experiment.run_point``). Returns the number of files copied."""
+    root = Path(runs_dir).resolve()
+    if not root.is_dir():
+        raise FileNotFoundError(f"RUNS_DIR={str(runs_dir)!r}: no such folder")
+    files = find_files(root, RESULT_FILE, "multirun.yaml", "overrides.yaml")
+    chosen = files[RESULT_FILE] + files["multirun.yaml"] + [p for p in files["overrides.yaml"]
+                                                            if p.parent.name == ".hydra"]
+    for path in chosen:
+        target = Path(dest) / path.relative_to(root)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, target)
+    return len(chosen)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hicms.report", description=__doc__.split("\n\n")[0])
     parser.add_argument("runs_dir", metavar="RUNS_DIR",
@@ -804,7 +824,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=None, help="report folder (default RUNS_DIR/report)")
     parser.add_argument("--check", action="store_true",
                         help="exit with status 1 when a run failed or is missing")
+    parser.add_argument("--archive", metavar="DEST", default=None,
+                        help="instead of a report, copy the runs' result files into DEST (to commit)")
     args = parser.parse_args(argv)
+    if args.archive is not None:
+        try:
+            print(f"archived {archive_runs(args.runs_dir, args.archive)} files into {args.archive}")
+        except FileNotFoundError as err:
+            parser.error(str(err))
+        return 0
     try:
         summary = make_report(args.runs_dir, args.out)
     except FileNotFoundError as err:

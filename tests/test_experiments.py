@@ -21,6 +21,7 @@ from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from scipy import stats
 
+from hicms import experiment
 from hicms.config import CONF_DIR, ConfigError, compose, env_setup, plan_config
 from hicms.experiment import experiment_config, experiment_names, run_point
 from hicms.missions import mission_classes
@@ -124,6 +125,26 @@ def test_a_failing_job_leaves_a_failed_result_and_reraises(tmp_path):
     result = json.loads((tmp_path / "result.json").read_text())
     assert result["status"] == "failed" and "experiment.metrics='completd'" in result["error"]
     assert result["experiment"] == "sgl_rate" and result["overrides"] == ["algorithm=ncms"]
+
+
+def test_a_resumed_job_that_finished_is_not_run_again(tmp_path, monkeypatch):
+    """``train.resume=true`` keeps a finished job's result (same overrides, status ok); any other job runs."""
+    overrides = ["+experiment=sgl_rate", "algorithm=ncms", "seed=0", *TINY]
+    first = run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
+    assert first["status"] == "ok"
+
+    def no_evaluation(*args, **kwargs):
+        raise RuntimeError("evaluated again")
+
+    monkeypatch.setattr(experiment, "evaluate", no_evaluation)
+    again = run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
+    assert again == first
+    with pytest.raises(RuntimeError, match="evaluated again"):  # other overrides: not the finished job
+        run_point(compose(overrides + ["train.resume=true", "eval.episodes=2"]), tmp_path,
+                  overrides + ["train.resume=true", "eval.episodes=2"])
+    assert json.loads((tmp_path / "result.json").read_text())["status"] == "failed"
+    with pytest.raises(RuntimeError, match="evaluated again"):  # a failed job is no finished one
+        run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
 
 
 def test_paper_table_mode2_splits_add_up_but_for_the_papers_own_slip():
@@ -248,6 +269,25 @@ def test_sweeps_linked_into_the_runs_folder_are_reported(tmp_path):
     make_report(runs, tmp_path / "report")
     rows = {(r["series"], r["metric"]): r for r in read_csv(tmp_path / "report" / "sgl_rate.csv")}
     assert (rows[("hicms", "completed")]["n_seeds"], rows[("hicms", "completed")]["mean"]) == ("3", "11.0")
+
+
+def test_an_archive_of_the_runs_gives_the_same_report(tmp_path):
+    """``--archive`` copies the result files, linked sweeps included, and nothing else; the report of the
+    archive has the same tables."""
+    runs, elsewhere = tmp_path / "runs", tmp_path / "elsewhere"
+    for seed in range(3):
+        fake_job(runs / "sweep" / f"h{seed}", "sgl_rate", "hicms", seed, 20, [10 + seed, 11])
+        fake_job(elsewhere / "sweep" / f"n{seed}", "sgl_rate", "ncms", seed, 20, [7 + seed])
+    (runs / "sweep" / "h0" / "checkpoint.pt").write_bytes(b"weights")
+    (runs / "linked").symlink_to(elsewhere / "sweep", target_is_directory=True)
+    assert report_main([str(runs), "--archive", str(tmp_path / "archive")]) == 0
+    copied = sorted(p.relative_to(tmp_path / "archive").as_posix() for p in (tmp_path / "archive").rglob("*")
+                    if p.is_file())
+    assert copied == sorted([f"sweep/h{s}/{f}" for s in range(3) for f in ("result.json", ".hydra/overrides.yaml")]
+                            + [f"linked/n{s}/{f}" for s in range(3) for f in ("result.json", ".hydra/overrides.yaml")])
+    make_report(runs, tmp_path / "report")
+    make_report(tmp_path / "archive", tmp_path / "report_of_archive")
+    assert read_csv(tmp_path / "report" / "sgl_rate.csv") == read_csv(tmp_path / "report_of_archive" / "sgl_rate.csv")
 
 
 def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
