@@ -56,12 +56,16 @@ QUICK_burst_survival := mode.burst.survival_slots=1,3,9
 QUICK_cm_count := scenario.domains.D1.missions.common_total=5280,10560,21120
 QUICK_scalability :=
 
-# the paper's budgets (500 training episodes); reruns resume each job's checkpoint; a failed sweep does not
-# stop the others, and the target fails at the end when any run failed or is missing (the report names them)
+# the paper's budgets (500 training episodes, 5 evaluation episodes per seed, as docs/RESULTS.md); reruns
+# resume each job's checkpoint; REUSE=docs/runs takes every archived result of the same configuration
+# instead of running its job (docs/experiments.md); a failed sweep does not stop the others, and the target
+# fails at the end when any run failed or is missing (the report names them)
+REUSE ?=
 reproduce: $(STAMP)
 	@status=0; \
-	$(foreach e,$(EXPERIMENTS),$(PY) -m hicms.experiment +experiment=$(e) \
-		hydra.sweep.dir=$(REPRODUCE_DIR)/$(e) train.resume=true $(LAUNCHER) || status=1;) \
+	$(foreach e,$(EXPERIMENTS),$(PY) -m hicms.experiment +experiment=$(e) eval.episodes=5 \
+		hydra.sweep.dir=$(REPRODUCE_DIR)/$(e) train.resume=true $(if $(REUSE),train.reuse_from=$(abspath $(REUSE))) \
+		$(LAUNCHER) || status=1;) \
 	$(PY) -m hicms.report $(REPRODUCE_DIR) --out outputs/report --check || status=1; \
 	exit $$status
 

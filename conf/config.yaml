@@ -124,8 +124,11 @@ train:
   episodes: ${algorithm.episodes}
   # save a checkpoint every this many episode rounds (a round = one episode of every parallel scenario)
   checkpoint_every: 5
-  # continue from the run folder's checkpoint.pt
+  # continue from the run folder's checkpoint.pt; a job that already finished keeps its result
   resume: false
+  # a folder of earlier results (e.g. docs/runs): a job whose whole configuration matches one of them takes
+  # its result instead of running (hicms.experiment.job_identity); null = always run
+  reuse_from: null
   # run folder; null = Hydra's output directory
   out_dir: null
   # show a progress bar

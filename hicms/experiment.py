@@ -13,6 +13,7 @@ hicms.report`` reads these files.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 import traceback
@@ -115,29 +116,87 @@ def point_of(cfg: Any) -> dict[str, Any]:
             "panel": value(exp.get("panel")), "spec": to_container(exp)}
 
 
-def finished_result(job_dir: str | Path, overrides: list[str]) -> dict[str, Any] | None:
-    """The job's result.json when it finished (status ok) with these very overrides, else None."""
+# Bump whenever a change of the code alters any job's result (the env's semantics, training, evaluation):
+# results recorded under another version are never reused (``job_identity``).
+RESULTS_VERSION = 1
+# configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, and
+# the experiment's own labels (its evaluation seed stride enters through the effective evaluation seed)
+NOT_IDENTITY = ("train.resume", "train.reuse_from", "train.out_dir", "train.progress", "logger", "experiment")
+
+
+def job_identity(cfg: Any) -> str:
+    """A digest of everything that decides a job's result: the resolved configuration without
+    ``NOT_IDENTITY``, the effective evaluation seed and ``RESULTS_VERSION``. Two jobs of different sweeps
+    or experiments with the same identity have the same result (training and evaluation are deterministic),
+    so one can stand for the other."""
+    container = OmegaConf.to_container(cfg, resolve=True)
+    for key in NOT_IDENTITY:
+        *parents, last = key.split(".")
+        node = container
+        for part in parents:
+            node = node.get(part, {}) if isinstance(node, dict) else {}
+        if isinstance(node, dict):
+            node.pop(last, None)
+    stride = int(OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None) or
+                 ExperimentConfig.eval_seed_stride)
+    container["effective_eval_seed"] = int(cfg.eval.seed) + int(cfg.seed) * stride
+    container["results_version"] = RESULTS_VERSION
+    text = json.dumps(container, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _identity_of(result_path: Path, record: dict[str, Any]) -> str | None:
+    """A result's job identity: recorded, or from the job's saved .hydra/config.yaml (older results)."""
+    if record.get("identity"):
+        return str(record["identity"])
+    config = result_path.parent / ".hydra" / "config.yaml"
     try:
-        record = json.loads((Path(job_dir) / RESULT_FILE).read_text())
+        return job_identity(OmegaConf.load(config)) if config.is_file() else None
+    except Exception:  # an unreadable config identifies nothing
+        return None
+
+
+def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
+    """The result at ``result_path`` when it finished (status ok) as a job of ``identity``, else None."""
+    try:
+        record = json.loads(result_path.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    same = isinstance(record, dict) and record.get("overrides") == list(overrides)
-    return record if same and record.get("status") == "ok" else None
+    if not isinstance(record, dict) or record.get("status") != "ok":
+        return None
+    return record if _identity_of(result_path, record) == identity else None
+
+
+def reusable_result(folder: str | Path, identity: str) -> tuple[dict[str, Any], Path] | None:
+    """A finished result of ``identity`` anywhere under ``folder`` (the first in path order), and its path."""
+    for path in sorted(Path(folder).rglob(RESULT_FILE)):
+        if (record := finished_result(path, identity)) is not None:
+            return record, path
+    return None
 
 
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
     """Train and/or evaluate one sweep point into ``job_dir``; returns (and writes) its result.json.
 
-    With ``train.resume=true`` a job that already finished with the same overrides is not run again: its
-    result stands (so a sweep restored from an archive, ``python -m hicms.report --archive``, goes on
-    where it stopped)."""
+    A job is not run again when its result exists: with ``train.resume=true``, the job folder's own finished
+    result of the same identity stands; with ``train.reuse_from=FOLDER``, a finished result of the same
+    identity under FOLDER (an archive, ``python -m hicms.report --archive``) is copied in, relabelled with
+    this job's experiment and overrides and marked ``reused_from``."""
     job_dir = Path(job_dir)
     out = job_dir / RESULT_FILE
-    if OmegaConf.select(cfg, "train.resume", default=False) and (done := finished_result(job_dir, overrides)):
+    identity = job_identity(cfg)
+    if OmegaConf.select(cfg, "train.resume", default=False) and (done := finished_result(out, identity)):
         return done
+    source = OmegaConf.select(cfg, "train.reuse_from", default=None)
+    if source is not None and (found := reusable_result(source, identity)) is not None:
+        record, path = found
+        record = {**record, **point_of(cfg), "overrides": list(overrides), "identity": identity,
+                  "reused_from": str(path)}
+        write_json(record, out)
+        return record
     out.unlink(missing_ok=True)  # a stale result must not outlive a rerun that dies without writing one
     started = time.perf_counter()
-    record: dict[str, Any] = {"experiment": None, "overrides": list(overrides)}
+    record: dict[str, Any] = {"experiment": None, "overrides": list(overrides), "identity": identity}
     try:
         record.update(point_of(cfg))
         exp = experiment_config(cfg)

@@ -800,16 +800,16 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
 
 def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     """Copy what a report needs from every sweep under ``runs_dir`` into ``dest``, in the same layout
-    (linked sweeps become folders): each sweep's multirun.yaml and each job's result.json and
-    .hydra/overrides.yaml, a few hundred kB per sweep, small enough to commit. The report of the archive is
-    the report of the runs, and a sweep restored from it with ``train.resume=true`` skips the finished jobs
-    (``hicms.experiment.run_point``). Returns the number of files copied."""
+    (linked sweeps become folders): each sweep's multirun.yaml and each job's result.json and .hydra
+    overrides and config, a few hundred kB per sweep, small enough to commit. The report of the archive is
+    the report of the runs, and a job of the same configuration run with ``train.reuse_from=DEST`` takes
+    its result (``hicms.experiment.run_point``). Returns the number of files copied."""
     root = Path(runs_dir).resolve()
     if not root.is_dir():
         raise FileNotFoundError(f"RUNS_DIR={str(runs_dir)!r}: no such folder")
-    files = find_files(root, RESULT_FILE, "multirun.yaml", "overrides.yaml")
-    chosen = files[RESULT_FILE] + files["multirun.yaml"] + [p for p in files["overrides.yaml"]
-                                                            if p.parent.name == ".hydra"]
+    files = find_files(root, RESULT_FILE, "multirun.yaml", "overrides.yaml", "config.yaml")
+    chosen = files[RESULT_FILE] + files["multirun.yaml"] + [p for name in ("overrides.yaml", "config.yaml")
+                                                            for p in files[name] if p.parent.name == ".hydra"]
     for path in chosen:
         target = Path(dest) / path.relative_to(root)
         target.parent.mkdir(parents=True, exist_ok=True)

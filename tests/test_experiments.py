@@ -147,6 +147,30 @@ def test_a_resumed_job_that_finished_is_not_run_again(tmp_path, monkeypatch):
         run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
 
 
+def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):
+    """``train.reuse_from`` finds a finished result whose whole configuration matches (here one of another
+    experiment, whose own labels do not count), relabels it, and never takes one that differs."""
+    point = ["algorithm=ncms", "seed=0", *TINY]
+    archive = tmp_path / "archive"
+    first = run_point(compose(["+experiment=sgl_rate", *point]), archive / "sweep" / "0", ["+experiment=sgl_rate", *point])
+
+    def no_evaluation(*args, **kwargs):
+        raise RuntimeError("evaluated again")
+
+    monkeypatch.setattr(experiment, "evaluate", no_evaluation)
+    reuse = [f"train.reuse_from={archive}", "train.progress=true"]  # neither changes the result
+    overrides = ["+experiment=battery", *point, *reuse]
+    taken = run_point(compose(overrides), tmp_path / "job", overrides)
+    assert taken["episodes"] == first["episodes"] and taken["identity"] == first["identity"]
+    assert (taken["experiment"], taken["overrides"]) == ("battery", overrides)
+    assert taken["reused_from"] == str(archive / "sweep" / "0" / "result.json")
+    assert json.loads((tmp_path / "job" / "result.json").read_text()) == taken
+    for changed in ("eval.episodes=2", "seed=1", "mode=burst"):
+        other = ["+experiment=battery", *point, *reuse, changed]
+        with pytest.raises(RuntimeError, match="evaluated again"):
+            run_point(compose(other), tmp_path / "other", other)
+
+
 def test_paper_table_mode2_splits_add_up_but_for_the_papers_own_slip():
     # copied as published: the paper's K = 5 HICMS Mode 2 entry reads 17070 (12701/4377), which sums to 17078
     off = {(k, a) for k, row in SCALABILITY["burst"].items() for a, v in row.items()
