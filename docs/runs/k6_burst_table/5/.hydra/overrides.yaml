@@ -1,0 +1,7 @@
+- scenario=k6
+- mode=burst
+- algorithm=ncms
+- seed=2
+- +experiment=scalability
+- eval.episodes=5
+- train.resume=True

@@ -1,0 +1,7 @@
+- scenario=k6
+- mode=burst
+- algorithm=bts
+- seed=1
+- +experiment=scalability
+- eval.episodes=5
+- train.resume=True
