@@ -23,7 +23,7 @@ from scipy import stats
 
 from hicms import experiment
 from hicms.config import CONF_DIR, ConfigError, compose, env_setup, plan_config
-from hicms.experiment import experiment_config, experiment_names, run_point
+from hicms.experiment import experiment_config, experiment_names, job_identity, run_point
 from hicms.missions import mission_classes
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
 from hicms.report import main as report_main
@@ -145,6 +145,16 @@ def test_a_resumed_job_that_finished_is_not_run_again(tmp_path, monkeypatch):
     assert json.loads((tmp_path / "result.json").read_text())["status"] == "failed"
     with pytest.raises(RuntimeError, match="evaluated again"):  # a failed job is no finished one
         run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
+
+
+def test_every_algorithm_has_an_identity_at_its_default_budget():
+    """Rule-based algorithms have no ``algorithm.episodes`` for ``train.episodes`` to resolve: the identity
+    must not need it. Each algorithm, seed and experiment label set is told apart, resuming is not."""
+    names = ["hicms", "idms", "icms", "ncms", "bts", "cgr"]
+    ids = {name: job_identity(compose(["+experiment=scalability", f"algorithm={name}"])) for name in names}
+    assert len(set(ids.values())) == len(names)
+    assert job_identity(compose(["+experiment=scalability", "algorithm=cgr", "seed=1"])) != ids["cgr"]
+    assert job_identity(compose(["+experiment=sgl_rate", "algorithm=cgr", "train.resume=true"])) == ids["cgr"]
 
 
 def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):
