@@ -138,8 +138,8 @@ def job_identity(cfg: Any) -> str:
             node = node.get(part, {}) if isinstance(node, dict) else {}
         if isinstance(node, dict):
             node.pop(last, None)
-    stride = int(OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None) or
-                 ExperimentConfig.eval_seed_stride)
+    stride = OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None)
+    stride = ExperimentConfig.eval_seed_stride if stride is None else int(stride)
     container["effective_eval_seed"] = int(cfg.eval.seed) + int(cfg.seed) * stride
     container["results_version"] = RESULTS_VERSION
     text = json.dumps(container, sort_keys=True, default=str)
@@ -185,11 +185,15 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
     this job's experiment and overrides and marked ``reused_from``."""
     job_dir = Path(job_dir)
     out = job_dir / RESULT_FILE
-    identity = job_identity(cfg)
-    if OmegaConf.select(cfg, "train.resume", default=False) and (done := finished_result(out, identity)):
+    try:
+        identity = job_identity(cfg)
+    except Exception:  # a configuration that cannot be identified runs, and fails there with its error recorded
+        identity = None
+    resume = OmegaConf.select(cfg, "train.resume", default=False)
+    if identity is not None and resume and (done := finished_result(out, identity)):
         return done
     source = OmegaConf.select(cfg, "train.reuse_from", default=None)
-    if source is not None and (found := reusable_result(source, identity)) is not None:
+    if identity is not None and source is not None and (found := reusable_result(source, identity)) is not None:
         record, path = found
         record = {**record, **point_of(cfg), "overrides": list(overrides), "identity": identity,
                   "reused_from": str(path)}

@@ -155,6 +155,10 @@ def test_every_algorithm_has_an_identity_at_its_default_budget():
     assert len(set(ids.values())) == len(names)
     assert job_identity(compose(["+experiment=scalability", "algorithm=cgr", "seed=1"])) != ids["cgr"]
     assert job_identity(compose(["+experiment=sgl_rate", "algorithm=cgr", "train.resume=true"])) == ids["cgr"]
+    # the evaluation seed stride counts through the effective evaluation seed, a stride of 0 included
+    strides = {job_identity(compose(["+experiment=scalability", "algorithm=cgr", "seed=1",
+                                     f"experiment.eval_seed_stride={stride}"])) for stride in (0, 100, 200)}
+    assert len(strides) == 3
 
 
 def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):
