@@ -13,6 +13,7 @@ hicms.report`` reads these files.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import time
@@ -168,12 +169,31 @@ def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
     return record if _identity_of(result_path, record) == identity else None
 
 
+@functools.lru_cache(maxsize=4)
+def _archive_index(folder: Path) -> dict[str, Path]:
+    """Identity -> path of every finished result under ``folder`` (the first in path order), read once per
+    process: a sweep's jobs all look up the same archive, and identifying a result without a recorded
+    identity means hashing its saved config (about 1.4 s for the ~100 results of docs/runs)."""
+    index: dict[str, Path] = {}
+    for path in sorted(folder.rglob(RESULT_FILE)):
+        try:
+            record = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        if isinstance(record, dict) and record.get("status") == "ok":
+            identity = _identity_of(path, record)
+            if identity is not None:
+                index.setdefault(identity, path)
+    return index
+
+
 def reusable_result(folder: str | Path, identity: str) -> tuple[dict[str, Any], Path] | None:
-    """A finished result of ``identity`` anywhere under ``folder`` (the first in path order), and its path."""
-    for path in sorted(Path(folder).rglob(RESULT_FILE)):
-        if (record := finished_result(path, identity)) is not None:
-            return record, path
-    return None
+    """A finished result of ``identity`` anywhere under ``folder`` (the first in path order), and its path;
+    the folder is indexed once per process (an archive does not change during a sweep), and a hit is read
+    and checked again."""
+    path = _archive_index(Path(folder).resolve()).get(identity)
+    record = None if path is None else finished_result(path, identity)
+    return None if record is None else (record, path)
 
 
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:

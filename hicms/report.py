@@ -745,11 +745,16 @@ def _incomplete_section(experiments: list[Experiment]) -> tuple[list[str], list[
     return lines, jobs_left + cells_left
 
 
-def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str, Any]:
-    """Write report.md, one PNG per plot and CSV tables into ``out``; returns the files and the problems."""
+def _runs_root(runs_dir: str | Path) -> Path:
     root = Path(runs_dir).resolve()
     if not root.is_dir():
         raise FileNotFoundError(f"RUNS_DIR={str(runs_dir)!r}: no such folder")
+    return root
+
+
+def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str, Any]:
+    """Write report.md, one PNG per plot and CSV tables into ``out``; returns the files and the problems."""
+    root = _runs_root(runs_dir)
     out = Path(out) if out is not None else root / "report"
     out.mkdir(parents=True, exist_ok=True)
     experiments = build_experiments(gather(root))
@@ -804,9 +809,7 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     overrides and config, a few hundred kB per sweep, small enough to commit. The report of the archive is
     the report of the runs, and a job of the same configuration run with ``train.reuse_from=DEST`` takes
     its result (``hicms.experiment.run_point``). Returns the number of files copied."""
-    root = Path(runs_dir).resolve()
-    if not root.is_dir():
-        raise FileNotFoundError(f"RUNS_DIR={str(runs_dir)!r}: no such folder")
+    root = _runs_root(runs_dir)
     files = find_files(root, RESULT_FILE, "multirun.yaml", "overrides.yaml", "config.yaml")
     chosen = files[RESULT_FILE] + files["multirun.yaml"] + [p for name in ("overrides.yaml", "config.yaml")
                                                             for p in files[name] if p.parent.name == ".hydra"]
