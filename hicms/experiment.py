@@ -141,10 +141,24 @@ def job_identity(cfg: Any) -> str:
             node.pop(last, None)
     stride = OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None)
     stride = ExperimentConfig.eval_seed_stride if stride is None else int(stride)
+    container = _canonical(container)
     container["effective_eval_seed"] = int(cfg.eval.seed) + int(cfg.seed) * stride
     container["results_version"] = RESULTS_VERSION
     text = json.dumps(container, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _canonical(node: Any) -> Any:
+    """A whole float as its integer: ``sgl.fixed_rate_mbps=60`` on a command line and the default ``60.0``
+    are one value to the typed configuration (a float key reads both alike), so a sweep point equal to the
+    default (the SGL-rate sweep's 60 Mbps, the E_max sweep's 100 kJ, the K = 3 scalability point) is one job."""
+    if isinstance(node, dict):
+        return {key: _canonical(value) for key, value in node.items()}
+    if isinstance(node, list):
+        return [_canonical(value) for value in node]
+    if isinstance(node, float) and node.is_integer():
+        return int(node)
+    return node
 
 
 def _identity_of(result_path: Path, record: dict[str, Any]) -> str | None:

@@ -161,6 +161,18 @@ def test_every_algorithm_has_an_identity_at_its_default_budget():
     assert len(strides) == 3
 
 
+def test_the_default_point_of_different_sweeps_is_one_job():
+    """60 Mbps on the SGL-rate axis, 100 / 200 kJ on the E_max axis and the K = 3 Mode 1 scalability point are
+    the default configuration, written as integers or floats: one identity. 61 Mbps is another."""
+    points = [["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60"],
+              ["+experiment=battery", "resources.ncs_battery_kj=100", "resources.cs_battery_kj=200"],
+              ["+experiment=scalability", "scenario=k3", "mode=common"]]
+    ids = {job_identity(compose(point + ["algorithm=hicms"])) for point in points}
+    assert len(ids) == 1
+    assert job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=61", "algorithm=hicms"])) not in ids
+    assert job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60.5", "algorithm=hicms"])) not in ids
+
+
 def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):
     """``train.reuse_from`` finds a finished result whose whole configuration matches (here one of another
     experiment, whose own labels do not count), relabels it, and never takes one that differs."""
