@@ -686,7 +686,7 @@ def initial_battery_j(env: Any) -> np.ndarray:
 def episode_bound(env: Any, cfg: BoundConfig, batch: int = 0, integer: bool = False) -> dict[str, Any]:
     """Bound (or, with integer=True, the exact optimum) for the missions of the env's last reset."""
     tables = env.tables
-    missions = episode_missions(env._pool, batch, tables.n_slots)
+    missions = episode_missions(env.missions, batch, tables.n_slots)
     initial = initial_battery_j(env)
     if integer:
         res = solve_arcs(tables, env.classes, missions, initial, cfg, integer=True)

@@ -174,7 +174,7 @@ def test_certificate_holds_for_any_duals(small_plan):
     env = env_from_config(compose(SMALL), plan=small_plan, batch_size=1, seed=0)
     env.reset(seed=0)
     tables = env.tables
-    groups = group_missions(episode_missions(env._pool, 0, tables.n_slots), env.classes,
+    groups = group_missions(episode_missions(env.missions, 0, tables.n_slots), env.classes,
                             window_slots(env.classes, 0.0), tables.n_slots, tables.feasible.shape[1])
     program, _ = arc_program(tables, groups, initial_battery_j(env))
     optimum = episode_bound(env, ARCS)["objective"]

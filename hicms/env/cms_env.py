@@ -444,6 +444,12 @@ class CmsEnv(EnvBase):
         return self._state
 
     @property
+    def missions(self) -> TensorDict:
+        """The missions of the last reset, [B, M] (origin, cls, created, deadline, serving rank ``key``),
+        padded with ``created = n_slots``: what the bound plans for, the same draw the agents face."""
+        return self._pool
+
+    @property
     def used_columns(self) -> int | None:
         """The bound the next step narrows the mission buffer to: every column from here on is free. It only
         grows between resets (the highest column the episode has needed); None before the first reset."""
