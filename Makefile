@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export WANDB_MODE ?= offline
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv run test lint bench export train evaluate reproduce reproduce-quick clean
+.PHONY: venv run test lint bench export train evaluate reproduce reproduce-status reproduce-quick clean
 
 venv: $(STAMP)
 
@@ -61,13 +61,18 @@ QUICK_scalability :=
 # instead of running its job (docs/experiments.md); a failed sweep does not stop the others, and the target
 # fails at the end when any run failed or is missing (the report names them)
 REUSE ?=
+REPRODUCE_ARGS := eval.episodes=5
 reproduce: $(STAMP)
 	@status=0; \
-	$(foreach e,$(EXPERIMENTS),$(PY) -m hicms.experiment +experiment=$(e) eval.episodes=5 \
+	$(foreach e,$(EXPERIMENTS),$(PY) -m hicms.experiment +experiment=$(e) $(REPRODUCE_ARGS) \
 		hydra.sweep.dir=$(REPRODUCE_DIR)/$(e) train.resume=true $(if $(REUSE),train.reuse_from=$(abspath $(REUSE))) \
 		$(LAUNCHER) || status=1;) \
 	$(PY) -m hicms.report $(REPRODUCE_DIR) --out outputs/report --check || status=1; \
 	exit $$status
+
+# what make reproduce would still run against an archive (REUSE, default docs/runs), per experiment and algorithm
+reproduce-status: $(STAMP)
+	$(PY) -m hicms.report $(or $(REUSE),docs/runs) --pending $(EXPERIMENTS) $(addprefix --override=,$(REPRODUCE_ARGS))
 
 # every figure and the table at a reduced budget, from scratch, into outputs/report-quick
 reproduce-quick: $(STAMP)

@@ -210,6 +210,49 @@ def reusable_result(folder: str | Path, identity: str) -> tuple[dict[str, Any], 
     return None if record is None else (record, path)
 
 
+def sweep_jobs(name: str, overrides: list[str] | tuple[str, ...] = ()) -> list[list[str]]:
+    """The jobs that ``python -m hicms.experiment +experiment=NAME OVERRIDES`` launches, each as its overrides,
+    in launch order: Hydra's basic sweeper expands the experiment's ``hydra.sweeper.params`` followed by the
+    command line, whose value for a swept key replaces the experiment's."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    require(name in experiment_names(), "experiment", name, f"known: {', '.join(experiment_names())}")
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        hydra_cfg = hydra_compose(config_name="config", overrides=[f"+experiment={name}"],
+                                  return_hydra_config=True).hydra
+        params = [f"{key}={value}" for key, value in hydra_cfg.sweeper.params.items()]
+        # with the config loader, glob() sweeps over a config group can list the group's options
+        parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
+        parsed = parser.parse_overrides([*params, f"+experiment={name}", *overrides])
+    GlobalHydra.instance().clear()
+    return BasicSweeper.split_arguments(parsed, None)[0]
+
+
+def pending_jobs(archive: str | Path, names: list[str], overrides: list[str] | tuple[str, ...] = ()
+                 ) -> dict[str, tuple[int, list[list[str]]]]:
+    """For each experiment, its number of jobs and those of them without a finished result of their identity
+    under ``archive`` (what ``train.reuse_from=ARCHIVE`` or ``train.resume`` in it could not skip)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    index = _archive_index(Path(archive).resolve())
+    plans = {name: sweep_jobs(name, overrides) for name in names}
+    GlobalHydra.instance().clear()
+    out = {}
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        for name, jobs in plans.items():
+            missing = [job for job in jobs
+                       if job_identity(hydra_compose(config_name="config", overrides=job)) not in index]
+            out[name] = (len(jobs), missing)
+    return out
+
+
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
     """Train and/or evaluate one sweep point into ``job_dir``; returns (and writes) its result.json.
 

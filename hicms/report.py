@@ -30,11 +30,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hydra.errors import HydraException
 from omegaconf import OmegaConf
 
 from hicms.algorithms import ALGORITHMS
-from hicms.config import CONF_DIR
-from hicms.experiment import EPISODE_X, RESULT_FILE, metric_value
+from hicms.config import CONF_DIR, ConfigError
+from hicms.experiment import EPISODE_X, RESULT_FILE, experiment_names, metric_value, pending_jobs
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
 from hicms.stats import mean_ci95
 
@@ -820,6 +821,24 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     return len(chosen)
 
 
+def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) -> str:
+    """A markdown table of what a sweep with ``train.reuse_from=RUNS_DIR`` would still run, per experiment and
+    algorithm: what is left of ``make reproduce`` against an archive."""
+    root = _runs_root(runs_dir)
+    lines = [f"Jobs without a finished result under {runs_dir} (overrides: {' '.join(overrides) or 'none'}):", "",
+             "| experiment | jobs | finished | to run | to run, by algorithm |", "|---|---|---|---|---|"]
+    total = left = 0
+    for name, (count, missing) in pending_jobs(root, names, overrides).items():
+        algorithms: dict[str, int] = defaultdict(int)
+        for job in missing:
+            algorithms[next((o.split("=", 1)[1] for o in job if o.startswith("algorithm=")), "?")] += 1
+        by_algorithm = ", ".join(f"{a} {n}" for a, n in sorted(algorithms.items()))
+        lines.append(f"| {name} | {count} | {count - len(missing)} | {len(missing)} | {by_algorithm} |")
+        total, left = total + count, left + len(missing)
+    lines.append(f"| all | {total} | {total - left} | {left} | |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hicms.report", description=__doc__.split("\n\n")[0])
     parser.add_argument("runs_dir", metavar="RUNS_DIR",
@@ -829,7 +848,18 @@ def main(argv: list[str] | None = None) -> int:
                         help="exit with status 1 when a run failed or is missing")
     parser.add_argument("--archive", metavar="DEST", default=None,
                         help="instead of a report, copy the runs' result files into DEST (to commit)")
+    parser.add_argument("--pending", nargs="*", metavar="EXPERIMENT", default=None,
+                        help="instead of a report, count the jobs of these experiments' sweeps (default: all) "
+                             "that have no finished result under RUNS_DIR, with the sweeps' --override's")
+    parser.add_argument("--override", action="append", default=[], metavar="KEY=VALUE",
+                        help="a Hydra override of every sweep, for --pending (make reproduce: eval.episodes=5)")
     args = parser.parse_args(argv)
+    if args.pending is not None:
+        try:
+            print(pending_table(args.runs_dir, args.pending or experiment_names(), args.override))
+        except (FileNotFoundError, ConfigError, HydraException) as err:
+            parser.error(str(err))
+        return 0
     if args.archive is not None:
         try:
             print(f"archived {archive_runs(args.runs_dir, args.archive)} files into {args.archive}")

@@ -16,7 +16,6 @@ import pytest
 import yaml
 from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from scipy import stats
@@ -54,11 +53,10 @@ def sweep_config(name: str):
         cfg = hydra_compose(config_name="config", overrides=[f"+experiment={name}"], return_hydra_config=True)
         parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
         params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()]
-        jobs = BasicSweeper.split_arguments(parser.parse_overrides(params), None)[0]
         sweeps = {o.get_key_element(): list(o.sweep_string_iterator()) if o.is_sweep_override()
                   else [o.value()] for o in parser.parse_overrides(params)}
     GlobalHydra.instance().clear()
-    return cfg, jobs, sweeps
+    return cfg, experiment.sweep_jobs(name), sweeps
 
 
 def test_every_paper_figure_and_table_has_an_experiment():
@@ -162,15 +160,50 @@ def test_every_algorithm_has_an_identity_at_its_default_budget():
 
 
 def test_the_default_point_of_different_sweeps_is_one_job():
-    """60 Mbps on the SGL-rate axis, 100 / 200 kJ on the E_max axis and the K = 3 Mode 1 scalability point are
-    the default configuration, written as integers or floats: one identity. 61 Mbps is another."""
+    """60 Mbps on the SGL-rate axis, 100 / 200 kJ on the E_max axis, 10560 CMs and the K = 3 Mode 1
+    scalability point are the default configuration, written as integers or floats: one identity; so are
+    3-slot burst survival and K = 3 Mode 2. 61 Mbps is another."""
     points = [["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60"],
               ["+experiment=battery", "resources.ncs_battery_kj=100", "resources.cs_battery_kj=200"],
+              ["+experiment=cm_count", "scenario.domains.D1.missions.common_total=10560"],
               ["+experiment=scalability", "scenario=k3", "mode=common"]]
     ids = {job_identity(compose(point + ["algorithm=hicms"])) for point in points}
     assert len(ids) == 1
+    burst = [["+experiment=burst_survival", "mode.burst.survival_slots=3"],
+             ["+experiment=scalability", "scenario=k3", "mode=burst"]]
+    assert len({job_identity(compose(point + ["algorithm=hicms"])) for point in burst} | ids) == 2
     assert job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=61", "algorithm=hicms"])) not in ids
     assert job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60.5", "algorithm=hicms"])) not in ids
+
+
+def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_path, capsys):
+    """A command-line value of a swept key replaces the experiment's; a job counts as done when the archive
+    holds a finished result of its identity, wherever and under whatever experiment it ran."""
+    jobs = experiment.sweep_jobs("sgl_rate", ["algorithm=ncms", "sgl.fixed_rate_mbps=20,40", "eval.episodes=5"])
+    assert len(jobs) == 2 * 3
+    assert jobs[0] == ["algorithm=ncms", "sgl.fixed_rate_mbps=20", "seed=0", "+experiment=sgl_rate",
+                       "eval.episodes=5"]
+    assert {o for job in experiment.sweep_jobs("scalability") for o in job if o.startswith("algorithm=")} == {
+        f"algorithm={a}" for a in ("hicms", "idms", "icms", "ncms", "bts", "cgr")}
+    # the default point, archived from a scalability sweep, is the SGL-rate sweep's 60 Mbps
+    done = tmp_path / "archive" / "k3" / "0" / "result.json"
+    done.parent.mkdir(parents=True)
+    done.write_text(json.dumps({"status": "ok", "identity": job_identity(compose(
+        ["+experiment=scalability", "scenario=k3", "mode=common", "algorithm=ncms", "seed=1", "eval.episodes=5"]))}))
+    failed = tmp_path / "archive" / "k3" / "1" / "result.json"
+    failed.parent.mkdir(parents=True)
+    failed.write_text(json.dumps({"status": "failed", "identity": job_identity(compose(
+        ["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60", "algorithm=ncms", "seed=2", "eval.episodes=5"]))}))
+    overrides = ["algorithm=ncms", "sgl.fixed_rate_mbps=20,60", "eval.episodes=5"]
+    count, missing = experiment.pending_jobs(tmp_path / "archive", ["sgl_rate"], overrides)["sgl_rate"]
+    assert count == 6 and len(missing) == 5
+    assert ["algorithm=ncms", "sgl.fixed_rate_mbps=60", "seed=1"] not in [job[:3] for job in missing]
+    assert report_main([str(tmp_path / "archive"), "--pending", "sgl_rate",
+                        *(f"--override={o}" for o in overrides)]) == 0
+    assert "| sgl_rate | 6 | 1 | 5 | ncms 5 |" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        report_main([str(tmp_path / "archive"), "--pending", "sgl_rates"])
+    assert "experiment='sgl_rates'" in capsys.readouterr().err
 
 
 def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):
