@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import subprocess
 import time
 import traceback
 from dataclasses import dataclass
@@ -253,6 +254,20 @@ def pending_jobs(archive: str | Path, names: list[str], overrides: list[str] | t
     return out
 
 
+def code_commit() -> str | None:
+    """The git commit of the code that runs, marked when its working tree has changes; None outside a git
+    checkout. Recorded in every result, so a report of archived runs can name the code that made them."""
+    repo = CONF_DIR.parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
+                              check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return f"{head} (with uncommitted changes)" if dirty else head
+
+
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
     """Train and/or evaluate one sweep point into ``job_dir``; returns (and writes) its result.json.
 
@@ -278,7 +293,8 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
         return record
     out.unlink(missing_ok=True)  # a stale result must not outlive a rerun that dies without writing one
     started = time.perf_counter()
-    record: dict[str, Any] = {"experiment": None, "overrides": list(overrides), "identity": identity}
+    record: dict[str, Any] = {"experiment": None, "overrides": list(overrides), "identity": identity,
+                              "code": code_commit()}
     try:
         record.update(point_of(cfg))
         exp = experiment_config(cfg)

@@ -23,7 +23,6 @@ import math
 import os
 import re
 import shutil
-import subprocess
 import sys
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -35,7 +34,7 @@ from omegaconf import OmegaConf
 
 from hicms.algorithms import ALGORITHMS
 from hicms.config import CONF_DIR, ConfigError
-from hicms.experiment import EPISODE_X, RESULT_FILE, experiment_names, metric_value, pending_jobs
+from hicms.experiment import EPISODE_X, RESULT_FILE, code_commit, experiment_names, metric_value, pending_jobs
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
 from hicms.stats import mean_ci95
 
@@ -711,17 +710,14 @@ def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
         writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
 
 
-def _commit() -> str:
-    """The code's git commit (with a note when the working tree has changes), for the report's header."""
-    repo = CONF_DIR.parent
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
-                               capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return f"{head} (with uncommitted changes)" if dirty else head
+def _code_line(cells: list[Cell]) -> str:
+    """Which code made the runs shown: each job's recorded commit, counted (results written before
+    result.json recorded one count as not recorded)."""
+    counts: dict[str, int] = defaultdict(int)
+    for cell in cells:
+        for job in cell.runs.values():
+            counts[(job.result or {}).get("code") or "not recorded"] += 1
+    return "Code of the runs: " + ", ".join(f"`{code}` ({n} jobs)" for code, n in sorted(counts.items())) + ".\n"
 
 
 def _incomplete_section(experiments: list[Experiment]) -> tuple[list[str], list[str]]:
@@ -760,8 +756,8 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
     out.mkdir(parents=True, exist_ok=True)
     experiments = build_experiments(gather(root))
     bounds = gather_bounds(root)
-    lines = [f"# hicms experiment report\n\nRuns: `{root}` ({len(experiments)} experiments); code at commit "
-             f"{_commit()}.\n"]
+    lines = [f"# hicms experiment report\n\nRuns: `{root}` ({len(experiments)} experiments); report written "
+             f"by the code at commit {code_commit() or 'unknown'}; each experiment names the code of its runs.\n"]
     incomplete, problems = _incomplete_section(experiments)
     lines += incomplete
     files: dict[str, list[str]] = defaultdict(list)
@@ -772,6 +768,7 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
         if not cells:
             lines.append("No job of this experiment has started.\n")
             continue
+        lines.append(_code_line(cells))
         for plot_name, algorithms in (spec.get("plots") or {"": None}).items():
             chosen = [c for c in cells if algorithms is None or c.algorithm in algorithms]
             if not chosen:

@@ -8,6 +8,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -275,6 +276,11 @@ def test_tiny_sweeps_run_through_the_report(tiny_runs, tmp_path):
     result = json.loads((tiny_runs / "sgl_rate" / "0" / "result.json").read_text())
     assert result["status"] == "ok" and result["experiment"] == "sgl_rate" and len(result["history"]) == 1
     assert "algorithm=hicms" in result["overrides"] and result["x"] == 60
+    # each result names the code that made it (this checkout's commit), and the report counts them
+    assert result["code"] == experiment.code_commit()
+    if (REPO / ".git").exists():
+        assert re.fullmatch(r"[0-9a-f]{40}( \(with uncommitted changes\))?", result["code"])
+    assert f"Code of the runs: `{result['code']}` (4 jobs).\n" in text
 
 
 def test_a_planned_job_without_a_folder_is_named(tiny_runs, tmp_path):
