@@ -237,7 +237,7 @@ def sweep_jobs(name: str, overrides: list[str] | tuple[str, ...] = ()) -> list[l
 def pending_jobs(archive: str | Path, names: list[str], overrides: list[str] | tuple[str, ...] = ()
                  ) -> dict[str, tuple[int, list[list[str]]]]:
     """For each experiment, its number of jobs and those of them without a finished result of their identity
-    under ``archive`` (what ``train.reuse_from=ARCHIVE`` or ``train.resume`` in it could not skip)."""
+    under ``archive``: what a sweep with ``train.reuse_from=ARCHIVE`` would still run."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra

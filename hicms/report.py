@@ -846,8 +846,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--archive", metavar="DEST", default=None,
                         help="instead of a report, copy the runs' result files into DEST (to commit)")
     parser.add_argument("--pending", nargs="*", metavar="EXPERIMENT", default=None,
-                        help="instead of a report, count the jobs of these experiments' sweeps (default: all) "
-                             "that have no finished result under RUNS_DIR, with the sweeps' --override's")
+                        help="instead of a report, count the jobs of these experiments' sweeps (default: all, "
+                             "each with every --override) that have no finished result under RUNS_DIR")
     parser.add_argument("--override", action="append", default=[], metavar="KEY=VALUE",
                         help="a Hydra override of every sweep, for --pending (make reproduce: eval.episodes=5)")
     args = parser.parse_args(argv)
