@@ -152,7 +152,9 @@ def job_identity(cfg: Any) -> str:
 def _canonical(node: Any) -> Any:
     """A whole float as its integer: ``sgl.fixed_rate_mbps=60`` on a command line and the default ``60.0``
     are one value to the typed configuration (a float key reads both alike), so a sweep point equal to the
-    default (the SGL-rate sweep's 60 Mbps, the E_max sweep's 100 kJ, the K = 3 scalability point) is one job."""
+    default (the SGL-rate sweep's 60 Mbps, the E_max sweep's 100 kJ, the K = 3 scalability point) is one job.
+    An integer key given a whole float (``survival_slots=3.0``) fails when it runs, yet shares the identity of
+    ``3``: ``train.reuse_from`` could hand it that job's result."""
     if isinstance(node, dict):
         return {key: _canonical(value) for key, value in node.items()}
     if isinstance(node, list):
