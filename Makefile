@@ -23,6 +23,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m ruff check hicms tests benchmarks
+	$(PY) -m ruff format --check hicms tests benchmarks
 	$(PY) -m pytest -q tests
 
 lint: $(STAMP)

@@ -53,8 +53,9 @@ def skyfield_reference(plan: ContactPlan) -> dict[str, np.ndarray]:
     ts = timescale()
     times = skyfield_times(ts, plan.epoch, np.arange(plan.n_slots) * plan.slot_s)
     satellites = skyfield_satellites(plan.sat_elements.numpy(), plan.epoch, ts)
-    stations = [wgs84.latlon(s.latitude_deg, s.longitude_deg, elevation_m=s.altitude_m)
-                for s in plan.stations]
+    stations = [
+        wgs84.latlon(s.latitude_deg, s.longitude_deg, elevation_m=s.altitude_m) for s in plan.stations
+    ]
     inertial, earth_fixed = [], []
     visible = np.empty((plan.n_slots, plan.n_sats, len(stations)), dtype=bool)
     for n, sat in enumerate(satellites):
@@ -71,8 +72,11 @@ def skyfield_reference(plan: ContactPlan) -> dict[str, np.ndarray]:
     angle = np.arctan2(np.linalg.norm(np.cross(r1, r2), axis=-1), (r1 * r2).sum(-1))
     clearance = EARTH_RADIUS_KM + plan.los_margin_km
     theta_max = np.arccos(np.minimum(clearance / n1, 1.0)) + np.arccos(np.minimum(clearance / n2, 1.0))
-    return {"pos_ecef_km": np.stack(earth_fixed, axis=1), "sgl_visible": visible,
-            "link_feasible": angle <= theta_max}
+    return {
+        "pos_ecef_km": np.stack(earth_fixed, axis=1),
+        "sgl_visible": visible,
+        "link_feasible": angle <= theta_max,
+    }
 
 
 def mega_child() -> None:
@@ -84,9 +88,19 @@ def mega_child() -> None:
     plan = build_contact_plan(cfg)
     seconds = time.perf_counter() - start
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux reports KiB
-    print(json.dumps({"seconds": seconds, "peak_rss_mb": peak_mb, "rss_before_mb": rss_before_mb,
-                      "n_sats": plan.n_sats, "n_links": int(plan.topology.edges.shape[0]),
-                      "n_slots": plan.n_slots, "threads": torch.get_num_threads()}))
+    print(
+        json.dumps(
+            {
+                "seconds": seconds,
+                "peak_rss_mb": peak_mb,
+                "rss_before_mb": rss_before_mb,
+                "n_sats": plan.n_sats,
+                "n_links": int(plan.topology.edges.shape[0]),
+                "n_slots": plan.n_slots,
+                "threads": torch.get_num_threads(),
+            }
+        )
+    )
 
 
 def main() -> None:
@@ -102,26 +116,42 @@ def main() -> None:
     vis_agree = (plan.sgl_visible.numpy() == ref["sgl_visible"]).mean()
     link_agree = (plan.link_feasible.numpy() == ref["link_feasible"]).mean()
 
-    child = subprocess.run([sys.executable, __file__, "--mega-child"], capture_output=True, text=True,
-                           check=True)
+    child = subprocess.run(
+        [sys.executable, __file__, "--mega-child"], capture_output=True, text=True, check=True
+    )
     mega = json.loads(child.stdout.strip().splitlines()[-1])
 
     rows = [
-        (f"K=6 plan, hicms (torch, CPU, {threads} threads)", f"{ours_s:.3f}",
-         f"best of {REPEATS}; {plan.n_sats} sats, {plan.n_stations} stations, "
-         f"{plan.topology.edges.shape[0]} links, {plan.n_slots} slots; "
-         f"target < {TARGET_K6_S:g} s: {'met' if ours_s < TARGET_K6_S else 'MISSED'}"),
+        (
+            f"K=6 plan, hicms (torch, CPU, {threads} threads)",
+            f"{ours_s:.3f}",
+            f"best of {REPEATS}; {plan.n_sats} sats, {plan.n_stations} stations, "
+            f"{plan.topology.edges.shape[0]} links, {plan.n_slots} slots; "
+            f"target < {TARGET_K6_S:g} s: {'met' if ours_s < TARGET_K6_S else 'MISSED'}",
+        ),
         ("K=6 plan, hicms (torch, CPU, 1 thread)", f"{one_thread_s:.3f}", f"best of {REPEATS}"),
-        ("K=6 reference, skyfield/sgp4", f"{ref_s:.3f}",
-         f"best of {REPEATS}; positions + SGL visibility + SRR feasibility only"),
-        ("ratio reference / hicms", f"{ref_s / ours_s:.1f}x",
-         f"{ref_s / one_thread_s:.1f}x against hicms on 1 thread"),
-        ("K=6 agreement", "",
-         f"ECEF max {pos_err.max():.1f} km, median {np.median(pos_err):.1f} km; visibility {vis_agree:.4%}; "
-         f"SRR {link_agree:.4%}"),
-        (f"mega plan, hicms (torch, CPU, {mega['threads']} threads)", f"{mega['seconds']:.2f}",
-         f"{mega['n_sats']} sats, {mega['n_links']} links, {mega['n_slots']} slots; peak RSS "
-         f"{mega['peak_rss_mb']:.0f} MiB ({mega['rss_before_mb']:.0f} MiB before the build)"),
+        (
+            "K=6 reference, skyfield/sgp4",
+            f"{ref_s:.3f}",
+            f"best of {REPEATS}; positions + SGL visibility + SRR feasibility only",
+        ),
+        (
+            "ratio reference / hicms",
+            f"{ref_s / ours_s:.1f}x",
+            f"{ref_s / one_thread_s:.1f}x against hicms on 1 thread",
+        ),
+        (
+            "K=6 agreement",
+            "",
+            f"ECEF max {pos_err.max():.1f} km, median {np.median(pos_err):.1f} km; visibility {vis_agree:.4%}; "
+            f"SRR {link_agree:.4%}",
+        ),
+        (
+            f"mega plan, hicms (torch, CPU, {mega['threads']} threads)",
+            f"{mega['seconds']:.2f}",
+            f"{mega['n_sats']} sats, {mega['n_links']} links, {mega['n_slots']} slots; peak RSS "
+            f"{mega['peak_rss_mb']:.0f} MiB ({mega['rss_before_mb']:.0f} MiB before the build)",
+        ),
     ]
     width = max(len(r[0]) for r in rows)
     print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))

@@ -55,8 +55,10 @@ def scaled_totals(plan: ContactPlan) -> list[str]:
     must be overrides: before the fifth session they were edited on the plan and ignored, and the mega rows
     ran at 18x this load.)"""
     scale = plan.n_slots / PAPER_SLOTS
-    return [f"scenario.domains.{d.name}.missions.common_total={max(1, round(d.missions.common_total * scale))}"
-            for d in plan.domains]
+    return [
+        f"scenario.domains.{d.name}.missions.common_total={max(1, round(d.missions.common_total * scale))}"
+        for d in plan.domains
+    ]
 
 
 def time_run(env: CmsEnv, steps: int, warmup: int, budget_s: float) -> tuple[float, float, int]:
@@ -136,7 +138,13 @@ def main() -> None:
             f"built in {time.perf_counter() - t0:.1f} s"
         )
         env = make_env(
-            ["scenario=mega", "time.n_slots=12", "env.batch_size=1", "env.check_actions=false", *scaled_totals(mega)],
+            [
+                "scenario=mega",
+                "time.n_slots=12",
+                "env.batch_size=1",
+                "env.check_actions=false",
+                *scaled_totals(mega),
+            ],
             plan=mega,
             device=args.device,
         )

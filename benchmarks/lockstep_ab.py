@@ -35,8 +35,11 @@ MEGA = ["scenario=mega", "time.n_slots=12", "env.batch_size=1", "env.check_actio
 
 def extract_old(commit: str, into: Path) -> None:
     """``hicms`` and ``conf`` of ``commit`` under ``into``, the package renamed ``hicms_old``."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", commit, "hicms", "conf"],
-                             check=True, capture_output=True).stdout
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", "--format=tar", commit, "hicms", "conf"],
+        check=True,
+        capture_output=True,
+    ).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(into, filter="data")
     (into / "hicms").rename(into / "hicms_old")
@@ -50,9 +53,12 @@ def make_env(package: str, batch: int | None):
     config = importlib.import_module(f"{package}.config")
     env_module = importlib.import_module(f"{package}.env")
     plans = importlib.import_module(f"{package}.network.contact_plan")
-    overrides = MEGA if batch is None else ["scenario=k3", f"env.batch_size={batch}", "env.check_actions=false"]
-    plan = plans.build_contact_plan(config.plan_config(config.compose(overrides[:2] if batch is None else
-                                                                      ["scenario=k3"])))
+    overrides = (
+        MEGA if batch is None else ["scenario=k3", f"env.batch_size={batch}", "env.check_actions=false"]
+    )
+    plan = plans.build_contact_plan(
+        config.plan_config(config.compose(overrides[:2] if batch is None else ["scenario=k3"]))
+    )
     return env_module.make_env(overrides + (scaled_totals(plan) if batch is None else []), plan=plan)
 
 
@@ -93,9 +99,13 @@ def main() -> None:
         extract_old(args.commit, Path(tmp))
         sys.path.insert(0, tmp)
         name = "mega (12-slot plan)" if args.mega else "K = 3"
-        print(f"{name}, {args.episodes} episodes per version, slots interleaved at random, {args.threads} threads")
-        print(f"{'B':>3} {'old ms':>8} {'new ms':>8} {'old agent-steps/s':>18} {'new agent-steps/s':>18} "
-              f"{'new env alone':>14} {'speed-up':>9}")
+        print(
+            f"{name}, {args.episodes} episodes per version, slots interleaved at random, {args.threads} threads"
+        )
+        print(
+            f"{'B':>3} {'old ms':>8} {'new ms':>8} {'old agent-steps/s':>18} {'new agent-steps/s':>18} "
+            f"{'new env alone':>14} {'speed-up':>9}"
+        )
         for batch in [None] if args.mega else [int(b) for b in args.batches.split(",")]:
             envs = {"old": make_env("hicms_old", batch), "new": make_env("hicms", batch)}
             result = lockstep(envs, args.episodes, 1 if args.mega else WARMUP)
@@ -103,9 +113,11 @@ def main() -> None:
             agents = batch * envs["new"].plan.n_sats
             per_slot = {name: (p + e) / n for name, (p, e, n) in result.items()}
             p, e, n = result["new"]
-            print(f"{batch:>3} {1e3 * per_slot['old']:>8.2f} {1e3 * per_slot['new']:>8.2f} "
-                  f"{agents / per_slot['old']:>18,.0f} {agents / per_slot['new']:>18,.0f} "
-                  f"{agents * n / e:>14,.0f} {per_slot['old'] / per_slot['new']:>8.3f}x")
+            print(
+                f"{batch:>3} {1e3 * per_slot['old']:>8.2f} {1e3 * per_slot['new']:>8.2f} "
+                f"{agents / per_slot['old']:>18,.0f} {agents / per_slot['new']:>18,.0f} "
+                f"{agents * n / e:>14,.0f} {per_slot['old'] / per_slot['new']:>8.3f}x"
+            )
 
 
 if __name__ == "__main__":

@@ -72,8 +72,9 @@ class BoundConfig:
 
     def validate(self, path: str) -> None:
         require(self.method in METHODS, f"{path}.method", self.method, f"must be one of {METHODS}")
-        require(0.0 <= self.window_share <= 1.0, f"{path}.window_share", self.window_share,
-                "must lie in [0, 1]")
+        require(
+            0.0 <= self.window_share <= 1.0, f"{path}.window_share", self.window_share, "must lie in [0, 1]"
+        )
         require(self.solver in SOLVERS, f"{path}.solver", self.solver, f"must be one of {SOLVERS}")
         require(self.gap >= 0, f"{path}.gap", self.gap, "must be >= 0")
         require(self.max_rounds > 0, f"{path}.max_rounds", self.max_rounds, "must be a positive count")
@@ -113,8 +114,13 @@ class Commodities:
         return self.cls.shape[0]
 
 
-def group_missions(missions: dict[str, np.ndarray], classes: list[MissionClass], windows: np.ndarray,
-                   n_slots: int, n_sats: int) -> Commodities:
+def group_missions(
+    missions: dict[str, np.ndarray],
+    classes: list[MissionClass],
+    windows: np.ndarray,
+    n_slots: int,
+    n_sats: int,
+) -> Commodities:
     """Group missions by (class, creation window); one-slot windows lose nothing (docs/bound.md)."""
     cls, created, origin = missions["cls"], missions["created"], missions["origin"]
     keys, group = np.unique(cls * (n_slots + 1) + created // windows[cls], return_inverse=True)
@@ -127,8 +133,14 @@ def group_missions(missions: dict[str, np.ndarray], classes: list[MissionClass],
     supply = np.zeros((n_groups, n_slots, n_sats), dtype=np.float64)
     np.add.at(supply, (group, created, origin), 1.0)
     volume = np.array([c.volume_gbit for c in classes], dtype=np.float64)[g_cls]
-    return Commodities(cls=g_cls, volume_gbit=volume, start=start, deadline=deadline,
-                       count=np.bincount(group, minlength=n_groups).astype(np.float64), supply=supply)
+    return Commodities(
+        cls=g_cls,
+        volume_gbit=volume,
+        start=start,
+        deadline=deadline,
+        count=np.bincount(group, minlength=n_groups).astype(np.float64),
+        supply=supply,
+    )
 
 
 @dataclass
@@ -148,16 +160,24 @@ class Sources:
         return self.group.shape[0]
 
 
-def mission_sources(missions: dict[str, np.ndarray], classes: list[MissionClass], n_slots: int,
-                    n_sats: int) -> Sources:
+def mission_sources(
+    missions: dict[str, np.ndarray], classes: list[MissionClass], n_slots: int, n_sats: int
+) -> Sources:
     cls, created, origin = missions["cls"], missions["created"], missions["origin"]
     keys, count = np.unique((cls * n_slots + created) * n_sats + origin, return_counts=True)
     group_key, group = np.unique(keys // n_sats, return_inverse=True)
     g_cls, g_created = group_key // n_slots, group_key % n_slots
     survival = np.array([c.survival_slots for c in classes], dtype=np.int64)
     volume = np.array([c.volume_gbit for c in classes], dtype=np.float64)
-    return Sources(group=group, origin=keys % n_sats, count=count.astype(np.float64), g_cls=g_cls,
-                   g_created=g_created, g_deadline=g_created + survival[g_cls], g_volume=volume[g_cls])
+    return Sources(
+        group=group,
+        origin=keys % n_sats,
+        count=count.astype(np.float64),
+        g_cls=g_cls,
+        g_created=g_created,
+        g_deadline=g_created + survival[g_cls],
+        g_volume=volume[g_cls],
+    )
 
 
 # --------------------------------------------------------------------------------------------- the program
@@ -177,8 +197,9 @@ class _Builder:
         self.row_hi: list[np.ndarray] = []
         self.blocks: dict[str, slice] = {}
 
-    def add_cols(self, name: str, lo: np.ndarray, hi: np.ndarray, cost: np.ndarray | float = 0.0,
-                 integer: bool = False) -> np.ndarray:
+    def add_cols(
+        self, name: str, lo: np.ndarray, hi: np.ndarray, cost: np.ndarray | float = 0.0, integer: bool = False
+    ) -> np.ndarray:
         n = lo.shape[0]
         self.blocks[name] = slice(self.n_cols, self.n_cols + n)
         ids = np.arange(self.n_cols, self.n_cols + n)
@@ -205,10 +226,16 @@ class _Builder:
     def program(self) -> Program:
         coo = (np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols)))
         matrix = sp.csc_matrix(coo, shape=(self.n_rows, self.n_cols))
-        return Program(cost=np.concatenate(self.cost), matrix=matrix, row_lo=np.concatenate(self.row_lo),
-                       row_hi=np.concatenate(self.row_hi), col_lo=np.concatenate(self.col_lo),
-                       col_hi=np.concatenate(self.col_hi), integer=np.concatenate(self.integer),
-                       blocks=self.blocks)
+        return Program(
+            cost=np.concatenate(self.cost),
+            matrix=matrix,
+            row_lo=np.concatenate(self.row_lo),
+            row_hi=np.concatenate(self.row_hi),
+            col_lo=np.concatenate(self.col_lo),
+            col_hi=np.concatenate(self.col_hi),
+            integer=np.concatenate(self.integer),
+            blocks=self.blocks,
+        )
 
 
 @dataclass
@@ -272,10 +299,15 @@ def add_coupling(b: _Builder, tables: StaticTables, initial_j: np.ndarray) -> Co
     # the env clamps a drained battery at 0, adding at most max(0, E_o - b) <= max(0, E_o - floor)
     lift = np.maximum(0.0, nominal - floor)
     dyn_hi = (_np(tables.harvest_j) - nominal + lift)[:-1] / 1e3
-    cp = Coupling(n_sats=n_sats, start=b.add_rows(-INF, storage, tn), accept=b.add_rows(-INF, storage, tn),
-                  link=b.add_rows(-INF, 1.0, tn), spend=b.add_rows(0.0, 0.0, tn),
-                  head=b.add_rows(-INF, head_hi.reshape(-1), tn),
-                  dyn=b.add_rows(-INF, dyn_hi.reshape(-1), tn - n_sats))
+    cp = Coupling(
+        n_sats=n_sats,
+        start=b.add_rows(-INF, storage, tn),
+        accept=b.add_rows(-INF, storage, tn),
+        link=b.add_rows(-INF, 1.0, tn),
+        spend=b.add_rows(0.0, 0.0, tn),
+        head=b.add_rows(-INF, head_hi.reshape(-1), tn),
+        dyn=b.add_rows(-INF, dyn_hi.reshape(-1), tn - n_sats),
+    )
     all_t, all_n = np.repeat(np.arange(t_slots), n_sats), np.tile(np.arange(n_sats), t_slots)
     sigma = b.add_cols("sigma", np.zeros(tn), np.tile(e_max, t_slots) / 1e3)
     b.entries(cp.row(cp.spend, all_t, all_n), sigma, -1.0)
@@ -292,8 +324,9 @@ def add_coupling(b: _Builder, tables: StaticTables, initial_j: np.ndarray) -> Co
     return cp
 
 
-def step_entries(cp: Coupling, tables: StaticTables, t: np.ndarray, n: np.ndarray, choice: np.ndarray,
-                 volume: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def step_entries(
+    cp: Coupling, tables: StaticTables, t: np.ndarray, n: np.ndarray, choice: np.ndarray, volume: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Coupling-row entries of moving ``volume`` Gbit from (t, n) by choice 0 downlink, 1..L relay, L+1 wait.
 
     Returns (step index, row, value) triples: held at the start of t (all); held - downlinked + received at
@@ -347,8 +380,9 @@ def alive_nodes(tables: StaticTables, groups: Commodities) -> np.ndarray:
     return alive
 
 
-def arc_program(tables: StaticTables, groups: Commodities, initial_j: np.ndarray, integer: bool = False
-                ) -> tuple[Program, np.ndarray]:
+def arc_program(
+    tables: StaticTables, groups: Commodities, initial_j: np.ndarray, integer: bool = False
+) -> tuple[Program, np.ndarray]:
     """The arc form: flow of group g from (t, n) by choice c, conservation per alive (g, t, n).
 
     Returns the program and the group of each column of block "flow" (per-class results). With
@@ -398,8 +432,15 @@ def arc_program(tables: StaticTables, groups: Commodities, initial_j: np.ndarray
     return b.program(), fg
 
 
-def _exact_link(b: _Builder, tables: StaticTables, ft: np.ndarray, fn: np.ndarray, fc: np.ndarray,
-                col: np.ndarray, volume: np.ndarray) -> None:
+def _exact_link(
+    b: _Builder,
+    tables: StaticTables,
+    ft: np.ndarray,
+    fn: np.ndarray,
+    fc: np.ndarray,
+    col: np.ndarray,
+    volume: np.ndarray,
+) -> None:
     """eq. Link exactly: binary u per (slot, satellite, choice), sum u <= 1, volume <= capacity * u.
 
     Only choices some flow column can use get a u: the others carry nothing whatever u is."""
@@ -466,8 +507,9 @@ def _pass(h: highspy.Highs, program: Program) -> None:
     m = program.matrix
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = m.indptr, m.indices, m.data
     if program.integer.any():
-        lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous
-                           for i in program.integer]
+        lp.integrality_ = [
+            highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous for i in program.integer
+        ]
     h.passModel(lp)
 
 
@@ -481,8 +523,14 @@ class Result:
     details: dict[str, Any]
 
 
-def solve_arcs(tables: StaticTables, classes: list[MissionClass], missions: dict[str, np.ndarray],
-               initial_j: np.ndarray, cfg: BoundConfig, integer: bool = False) -> Result:
+def solve_arcs(
+    tables: StaticTables,
+    classes: list[MissionClass],
+    missions: dict[str, np.ndarray],
+    initial_j: np.ndarray,
+    cfg: BoundConfig,
+    integer: bool = False,
+) -> Result:
     """The arc form, as an LP (certified) or, with integer=True, the exact ILP (one-slot windows)."""
     t_slots, n_sats = tables.feasible.shape[:2]
     windows = np.ones(len(classes), dtype=np.int64) if integer else window_slots(classes, cfg.window_share)
@@ -507,12 +555,20 @@ def solve_arcs(tables: StaticTables, classes: list[MissionClass], missions: dict
     flow = np.asarray(sol.col_value)[flows] if sol.value_valid else np.zeros(flow_group.shape)
     down = flow * program.cost[flows]
     by_class = np.bincount(groups.cls[flow_group], weights=down, minlength=len(classes))
-    return Result(bound=bound, objective=float(info.objective_function_value),
-                  completed_by_class=[float(v) for v in by_class],
-                  status=h.modelStatusToString(h.getModelStatus()), solve_s=solve_s,
-                  details={"windows": windows.tolist(), "n_groups": groups.n_groups,
-                           "n_cols": program.matrix.shape[1], "n_rows": program.matrix.shape[0],
-                           "n_nonzeros": int(program.matrix.nnz)})
+    return Result(
+        bound=bound,
+        objective=float(info.objective_function_value),
+        completed_by_class=[float(v) for v in by_class],
+        status=h.modelStatusToString(h.getModelStatus()),
+        solve_s=solve_s,
+        details={
+            "windows": windows.tolist(),
+            "n_groups": groups.n_groups,
+            "n_cols": program.matrix.shape[1],
+            "n_rows": program.matrix.shape[0],
+            "n_nonzeros": int(program.matrix.nnz),
+        },
+    )
 
 
 # --------------------------------------------------------------------------------------------- path form
@@ -535,15 +591,17 @@ def step_costs(cp: Coupling, tables: StaticTables, y: np.ndarray) -> StepCosts:
     return StepCosts(torch.from_numpy(out))
 
 
-def price_routes(tables: StaticTables, sources: Sources, costs: StepCosts
-                 ) -> tuple[torch.Tensor, torch.Tensor]:
+def price_routes(
+    tables: StaticTables, sources: Sources, costs: StepCosts
+) -> tuple[torch.Tensor, torch.Tensor]:
     """The pricing program, on one intra-op thread (its ops are small: see one_intra_op_thread)."""
     with one_intra_op_thread():
         return _price_routes(tables, sources, costs)
 
 
-def _price_routes(tables: StaticTables, sources: Sources, costs: StepCosts
-                  ) -> tuple[torch.Tensor, torch.Tensor]:
+def _price_routes(
+    tables: StaticTables, sources: Sources, costs: StepCosts
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Best route value of each source under the dual prices: max over routes of 1 - price, -inf if none.
 
     A backward dynamic program per group (class, creation slot), vectorized over groups and satellites:
@@ -575,8 +633,9 @@ def _price_routes(tables: StaticTables, sources: Sources, costs: StepCosts
     return values, choice
 
 
-def trace_routes(tables: StaticTables, sources: Sources, picked: np.ndarray, choice: torch.Tensor
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def trace_routes(
+    tables: StaticTables, sources: Sources, picked: np.ndarray, choice: torch.Tensor
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The steps (route index, t, n, choice) of the best routes of the picked sources."""
     target = _np(tables.choice_target)
     best = _np(choice)
@@ -591,15 +650,21 @@ def trace_routes(tables: StaticTables, sources: Sources, picked: np.ndarray, cho
         steps.append((route[live], t[live].copy(), n[live].copy(), c))
         moved = c != 0
         idx = np.nonzero(live)[0]
-        n[idx[moved]] = np.where(target[n[idx[moved]], c[moved]] >= 0, target[n[idx[moved]], c[moved]],
-                                 n[idx[moved]])
+        n[idx[moved]] = np.where(
+            target[n[idx[moved]], c[moved]] >= 0, target[n[idx[moved]], c[moved]], n[idx[moved]]
+        )
         t[idx] += 1
         live[idx[~moved]] = False
     return tuple(np.concatenate([s[i] for s in steps]) for i in range(4))
 
 
-def solve_paths(tables: StaticTables, classes: list[MissionClass], missions: dict[str, np.ndarray],
-                initial_j: np.ndarray, cfg: BoundConfig) -> Result:
+def solve_paths(
+    tables: StaticTables,
+    classes: list[MissionClass],
+    missions: dict[str, np.ndarray],
+    initial_j: np.ndarray,
+    cfg: BoundConfig,
+) -> Result:
     """Column generation on routes; every round prices all routes exactly, so the certificate is a bound."""
     t_slots, n_sats = tables.feasible.shape[:2]
     sources = mission_sources(missions, classes, t_slots, n_sats)
@@ -614,8 +679,8 @@ def solve_paths(tables: StaticTables, classes: list[MissionClass], missions: dic
     route_source: list[np.ndarray] = []
     # first routes: fewest slots, then fewest hops (a tiny price per step; the bound never uses it)
     eps = np.zeros(n_rows)
-    eps[cp.start:cp.start + t_slots * n_sats] = 1e-6
-    eps[cp.accept:cp.accept + t_slots * n_sats] = 1e-9
+    eps[cp.start : cp.start + t_slots * n_sats] = 1e-6
+    eps[cp.accept : cp.accept + t_slots * n_sats] = 1e-9
     values, choice = price_routes(tables, sources, step_costs(cp, tables, eps))
     picked = np.nonzero(values.numpy() > 0.5)[0]
     # the certificate at y = 0: every mission that has a route at all
@@ -635,36 +700,57 @@ def solve_paths(tables: StaticTables, classes: list[MissionClass], missions: dic
             break
         objective = float(h.getInfo().objective_function_value)
         dual = np.asarray(sol.row_dual)
-        y = _valid_duals(dual[supply + sources.n_sources:], energy.row_lo[sources.n_sources:],
-                         energy.row_hi[sources.n_sources:])
+        y = _valid_duals(
+            dual[supply + sources.n_sources :],
+            energy.row_lo[sources.n_sources :],
+            energy.row_hi[sources.n_sources :],
+        )
         y_all = np.concatenate((np.zeros(sources.n_sources), y))
         values, choice = price_routes(tables, sources, step_costs(cp, tables, y_all))
         v = values.numpy()
         reduced_energy = -(energy.matrix.T @ y_all)
-        certificate = (_row_term(y, energy.row_lo[sources.n_sources:], energy.row_hi[sources.n_sources:])
-                       + _col_term(reduced_energy, energy.col_lo, energy.col_hi)
-                       + float((sources.count * np.maximum(v, 0.0)).sum()))
+        certificate = (
+            _row_term(y, energy.row_lo[sources.n_sources :], energy.row_hi[sources.n_sources :])
+            + _col_term(reduced_energy, energy.col_lo, energy.col_hi)
+            + float((sources.count * np.maximum(v, 0.0)).sum())
+        )
         bound = min(bound, certificate)  # each round's certificate is a bound; so is the least of them
         history.append((round_, objective, certificate))
         if cfg.log:
             print(f"round {round_}: master {objective:.3f}, certificate {certificate:.3f}, bound {bound:.3f}")
         elapsed = time.perf_counter() - t0
-        picked = np.nonzero(v - dual[supply:supply + sources.n_sources] > 1e-7)[0]
+        picked = np.nonzero(v - dual[supply : supply + sources.n_sources] > 1e-7)[0]
         if bound - objective <= cfg.gap or picked.size == 0 or elapsed > cfg.time_limit_s:
             break
     solve_s = time.perf_counter() - t0
-    flows = np.asarray(h.getSolution().col_value)[energy.matrix.shape[1]:]
+    flows = np.asarray(h.getSolution().col_value)[energy.matrix.shape[1] :]
     owner = np.concatenate(route_source) if route_source else np.zeros(0, dtype=np.int64)
     by_class = np.bincount(sources.g_cls[sources.group[owner]], weights=flows, minlength=len(classes))
     converged = bound - objective <= cfg.gap or picked.size == 0
-    return Result(bound=bound, objective=objective, completed_by_class=[float(v) for v in by_class],
-                  status=f"{status}, {'converged' if converged else 'stopped'} after {len(history)} rounds",
-                  solve_s=solve_s, details={"n_sources": sources.n_sources, "n_routes": int(owner.shape[0]),
-                                            "rounds": [list(r) for r in history], "n_rows": n_rows})
+    return Result(
+        bound=bound,
+        objective=objective,
+        completed_by_class=[float(v) for v in by_class],
+        status=f"{status}, {'converged' if converged else 'stopped'} after {len(history)} rounds",
+        solve_s=solve_s,
+        details={
+            "n_sources": sources.n_sources,
+            "n_routes": int(owner.shape[0]),
+            "rounds": [list(r) for r in history],
+            "n_rows": n_rows,
+        },
+    )
 
 
-def _add_routes(h: highspy.Highs, cp: Coupling, tables: StaticTables, sources: Sources, supply: int,
-                picked: np.ndarray, choice: torch.Tensor) -> None:
+def _add_routes(
+    h: highspy.Highs,
+    cp: Coupling,
+    tables: StaticTables,
+    sources: Sources,
+    supply: int,
+    picked: np.ndarray,
+    choice: torch.Tensor,
+) -> None:
     """Add the best route of each picked source as a column, all in one addCols call."""
     route, t, n, c = trace_routes(tables, sources, picked, choice)
     volume = sources.g_volume[sources.group[picked]]
@@ -674,8 +760,16 @@ def _add_routes(h: highspy.Highs, cp: Coupling, tables: StaticTables, sources: S
     vals = np.concatenate((np.ones(picked.shape[0]), vals))
     m = sp.csc_matrix((vals, (rows, cols)), shape=(h.getNumRow(), picked.shape[0]))
     m.sum_duplicates()
-    h.addCols(picked.shape[0], np.ones(picked.shape[0]), np.zeros(picked.shape[0]), sources.count[picked],
-              m.nnz, m.indptr[:-1].astype(np.int32), m.indices.astype(np.int32), m.data)
+    h.addCols(
+        picked.shape[0],
+        np.ones(picked.shape[0]),
+        np.zeros(picked.shape[0]),
+        sources.count[picked],
+        m.nnz,
+        m.indptr[:-1].astype(np.int32),
+        m.indices.astype(np.int32),
+        m.data,
+    )
 
 
 # --------------------------------------------------------------------------------------------- entry points
@@ -726,8 +820,12 @@ def main(cfg: DictConfig) -> None:
     seed = int(cfg.seed)
     env = env_from_config(cfg, batch_size=1, seed=seed)
     env.reset(seed=seed)
-    result: dict[str, Any] = {"scenario": str(cfg.scenario.name), "mode": str(cfg.mode.name), "seed": seed,
-                              "method": options.method}
+    result: dict[str, Any] = {
+        "scenario": str(cfg.scenario.name),
+        "mode": str(cfg.mode.name),
+        "seed": seed,
+        "method": options.method,
+    }
     result.update(episode_bound(env, options))
     if options.ilp:
         exact = episode_bound(env, options, integer=True)
@@ -737,13 +835,16 @@ def main(cfg: DictConfig) -> None:
     out = Path(options.out) if options.out else Path(HydraConfig.get().runtime.output_dir) / "bound.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2))
-    print(f"{result['scenario']} {result['mode']} seed={seed}: {result['generated']} missions generated, "
-          f"upper bound on completed missions {result['bound_completed']:.3f} ({result['status']}; "
-          f"{result['solve_s']:.1f} s); written to {out}")
+    print(
+        f"{result['scenario']} {result['mode']} seed={seed}: {result['generated']} missions generated, "
+        f"upper bound on completed missions {result['bound_completed']:.3f} ({result['status']}; "
+        f"{result['solve_s']:.1f} s); written to {out}"
+    )
     if options.ilp:
         ilp = result["ilp"]
-        print(f"exact ILP: optimum {ilp['objective']:.3f}, bound {ilp['bound_completed']:.3f} "
-              f"({ilp['status']})")
+        print(
+            f"exact ILP: optimum {ilp['objective']:.3f}, bound {ilp['bound_completed']:.3f} ({ilp['status']})"
+        )
 
 
 if __name__ == "__main__":

@@ -32,13 +32,15 @@ def load_checkpoint(path: str | Path, expected_meta: dict[str, Any] | None = Non
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises several types for truncated or foreign files
-        raise CheckpointError(f"checkpoint={str(path)!r}: unreadable or corrupted ({type(err).__name__}: "
-                              f"{err})") from err
+        raise CheckpointError(
+            f"checkpoint={str(path)!r}: unreadable or corrupted ({type(err).__name__}: {err})"
+        ) from err
     if not isinstance(payload, dict) or "meta" not in payload:
         raise CheckpointError(f"checkpoint={str(path)!r}: not a hicms checkpoint (no 'meta' entry)")
     for key, want in (expected_meta or {}).items():
         got = payload["meta"].get(key)
         if got != want:
-            raise CheckpointError(f"checkpoint={str(path)!r} was made for {key}={got!r}, but this run has "
-                                  f"{key}={want!r}")
+            raise CheckpointError(
+                f"checkpoint={str(path)!r} was made for {key}={got!r}, but this run has {key}={want!r}"
+            )
     return payload

@@ -130,18 +130,32 @@ class ConstellationConfig:
 
     def validate(self, path: str) -> None:
         require(self.source in ("walker", "tle"), f"{path}.source", self.source, "must be 'walker' or 'tle'")
-        require(self.pattern in ("delta", "star"), f"{path}.pattern", self.pattern, "must be 'delta' or 'star'")
+        require(
+            self.pattern in ("delta", "star"), f"{path}.pattern", self.pattern, "must be 'delta' or 'star'"
+        )
         require(self.planes > 0, f"{path}.planes", self.planes, "must be a positive count")
-        require(self.sats_per_plane > 0, f"{path}.sats_per_plane", self.sats_per_plane, "must be a positive count")
+        require(
+            self.sats_per_plane > 0, f"{path}.sats_per_plane", self.sats_per_plane, "must be a positive count"
+        )
         if self.source == "tle":
             require(self.tle_file is not None, f"{path}.tle_file", self.tle_file, "a TLE domain needs a file")
             return
         require(self.altitude_km > 0, f"{path}.altitude_km", self.altitude_km, "must be > 0")
-        require(0.0 <= self.inclination_deg <= 180.0, f"{path}.inclination_deg", self.inclination_deg,
-                "must lie in [0, 180]")
-        require(0.0 <= self.eccentricity < 1.0, f"{path}.eccentricity", self.eccentricity, "must lie in [0, 1)")
-        require(0 <= self.phasing < max(self.planes, 1), f"{path}.phasing", self.phasing,
-                f"Walker phasing F must lie in [0, planes-1={self.planes - 1}]")
+        require(
+            0.0 <= self.inclination_deg <= 180.0,
+            f"{path}.inclination_deg",
+            self.inclination_deg,
+            "must lie in [0, 180]",
+        )
+        require(
+            0.0 <= self.eccentricity < 1.0, f"{path}.eccentricity", self.eccentricity, "must lie in [0, 1)"
+        )
+        require(
+            0 <= self.phasing < max(self.planes, 1),
+            f"{path}.phasing",
+            self.phasing,
+            f"Walker phasing F must lie in [0, planes-1={self.planes - 1}]",
+        )
 
     def walker_raan_spread_deg(self) -> float:
         if self.raan_spread_deg is not None:
@@ -173,8 +187,12 @@ class DomainConfig:
     source_note: str = ""
 
     def validate(self, path: str) -> None:
-        require(self.mission_type in MISSION_TYPES, f"{path}.mission_type", self.mission_type,
-                f"must be one of {MISSION_TYPES}")
+        require(
+            self.mission_type in MISSION_TYPES,
+            f"{path}.mission_type",
+            self.mission_type,
+            f"must be one of {MISSION_TYPES}",
+        )
 
 
 @dataclass
@@ -186,16 +204,28 @@ class ScenarioConfig:
     description: str = ""
 
     def validate(self, path: str) -> None:
-        require(len(self.domains) >= 2, f"{path}.domains", list(self.domains),
-                "a cross-domain scenario needs at least two domains")
+        require(
+            len(self.domains) >= 2,
+            f"{path}.domains",
+            list(self.domains),
+            "a cross-domain scenario needs at least two domains",
+        )
         names = [d.name for d in self.domains.values()]
         require(len(set(names)) == len(names), f"{path}.domains", names, "domain names must be unique")
         for pair in self.auxiliary_pairs or []:
-            require(len(pair) == 2 and pair[0] != pair[1], f"{path}.auxiliary_pairs", pair,
-                    "each pair names two different domains")
+            require(
+                len(pair) == 2 and pair[0] != pair[1],
+                f"{path}.auxiliary_pairs",
+                pair,
+                "each pair names two different domains",
+            )
             for name in pair:
-                require(name in names, f"{path}.auxiliary_pairs", pair, f"unknown domain name {name!r} "
-                        f"(domains: {names})")
+                require(
+                    name in names,
+                    f"{path}.auxiliary_pairs",
+                    pair,
+                    f"unknown domain name {name!r} (domains: {names})",
+                )
 
 
 @dataclass
@@ -207,10 +237,18 @@ class StationConfig:
     source: str = ""
 
     def validate(self, path: str) -> None:
-        require(-90.0 <= self.latitude_deg <= 90.0, f"{path}.latitude_deg", self.latitude_deg,
-                "must lie in [-90, 90]")
-        require(-180.0 <= self.longitude_deg <= 360.0, f"{path}.longitude_deg", self.longitude_deg,
-                "must lie in [-180, 360]")
+        require(
+            -90.0 <= self.latitude_deg <= 90.0,
+            f"{path}.latitude_deg",
+            self.latitude_deg,
+            "must lie in [-90, 90]",
+        )
+        require(
+            -180.0 <= self.longitude_deg <= 360.0,
+            f"{path}.longitude_deg",
+            self.longitude_deg,
+            "must lie in [-180, 360]",
+        )
 
 
 @dataclass
@@ -223,11 +261,19 @@ class GroundConfig:
     antennas_per_station: int | None = None
 
     def validate(self, path: str) -> None:
-        require(self.stations_file is not None or len(self.stations) > 0, f"{path}.stations", self.stations,
-                "give stations_file or a non-empty stations list")
+        require(
+            self.stations_file is not None or len(self.stations) > 0,
+            f"{path}.stations",
+            self.stations,
+            "give stations_file or a non-empty stations list",
+        )
         if self.antennas_per_station is not None:
-            require(self.antennas_per_station > 0, f"{path}.antennas_per_station", self.antennas_per_station,
-                    "must be a positive count or null")
+            require(
+                self.antennas_per_station > 0,
+                f"{path}.antennas_per_station",
+                self.antennas_per_station,
+                "must be a positive count or null",
+            )
 
     def resolved_stations(self, path: str) -> list[StationConfig]:
         if self.stations:
@@ -242,11 +288,17 @@ class GroundConfig:
         for i, row in enumerate(rows):
             try:
                 values = {k: row[k] for k in ("name", "latitude_deg", "longitude_deg", "altitude_m")}
-                data = dict(values, latitude_deg=float(values["latitude_deg"]),
-                            longitude_deg=float(values["longitude_deg"]), altitude_m=float(values["altitude_m"]),
-                            source=row.get("source", ""))
+                data = dict(
+                    values,
+                    latitude_deg=float(values["latitude_deg"]),
+                    longitude_deg=float(values["longitude_deg"]),
+                    altitude_m=float(values["altitude_m"]),
+                    source=row.get("source", ""),
+                )
             except (KeyError, ValueError) as err:
-                raise ConfigError(f"{path}.stations_file={self.stations_file!r}: row {i + 1} unreadable ({err})") from err
+                raise ConfigError(
+                    f"{path}.stations_file={self.stations_file!r}: row {i + 1} unreadable ({err})"
+                ) from err
             out.append(build(StationConfig, data, f"{path}.stations_file[{i}]"))
         return out
 
@@ -263,8 +315,9 @@ class TimeConfig:
         try:
             parse_epoch_utc(self.epoch_utc)
         except ValueError as err:
-            raise ConfigError(f"{path}.epoch_utc={self.epoch_utc!r}: not an ISO 8601 date-time "
-                              "(e.g. 2022-10-15T04:00:00Z)") from err
+            raise ConfigError(
+                f"{path}.epoch_utc={self.epoch_utc!r}: not an ISO 8601 date-time (e.g. 2022-10-15T04:00:00Z)"
+            ) from err
         require(self.slot_s > 0, f"{path}.slot_s", self.slot_s, "must be > 0")
         require(self.n_slots > 0, f"{path}.n_slots", self.n_slots, "must be a positive count")
 
@@ -277,12 +330,22 @@ class GeometryConfig:
     sunlight_substeps: int = 10
 
     def validate(self, path: str) -> None:
-        require(self.propagator in ("kepler", "j2"), f"{path}.propagator", self.propagator,
-                "must be 'kepler' or 'j2'")
-        require(-90.0 <= self.elevation_mask_deg < 90.0, f"{path}.elevation_mask_deg", self.elevation_mask_deg,
-                "must lie in [-90, 90)")
+        require(
+            self.propagator in ("kepler", "j2"),
+            f"{path}.propagator",
+            self.propagator,
+            "must be 'kepler' or 'j2'",
+        )
+        require(
+            -90.0 <= self.elevation_mask_deg < 90.0,
+            f"{path}.elevation_mask_deg",
+            self.elevation_mask_deg,
+            "must lie in [-90, 90)",
+        )
         require(self.los_margin_km >= 0, f"{path}.los_margin_km", self.los_margin_km, "must be >= 0")
-        require(self.sunlight_substeps >= 1, f"{path}.sunlight_substeps", self.sunlight_substeps, "must be >= 1")
+        require(
+            self.sunlight_substeps >= 1, f"{path}.sunlight_substeps", self.sunlight_substeps, "must be >= 1"
+        )
 
 
 @dataclass
@@ -300,8 +363,12 @@ class LinkConfig:
     def validate(self, path: str) -> None:
         for name in ("tx_power_w", "frequency_hz", "noise_temperature_k"):
             require(getattr(self, name) > 0, f"{path}.{name}", getattr(self, name), "must be > 0")
-        require(0 < self.min_rate_mbps <= self.max_rate_mbps, f"{path}.min_rate_mbps", self.min_rate_mbps,
-                "must be > 0 and <= max_rate_mbps")
+        require(
+            0 < self.min_rate_mbps <= self.max_rate_mbps,
+            f"{path}.min_rate_mbps",
+            self.min_rate_mbps,
+            "must be > 0 and <= max_rate_mbps",
+        )
 
 
 @dataclass
@@ -317,7 +384,9 @@ class SglConfig:
     noise_temperature_k: float = 300.0
 
     def validate(self, path: str) -> None:
-        require(self.model in ("fixed", "shannon"), f"{path}.model", self.model, "must be 'fixed' or 'shannon'")
+        require(
+            self.model in ("fixed", "shannon"), f"{path}.model", self.model, "must be 'fixed' or 'shannon'"
+        )
         require(self.fixed_rate_mbps > 0, f"{path}.fixed_rate_mbps", self.fixed_rate_mbps, "must be > 0")
         require(self.bandwidth_hz > 0, f"{path}.bandwidth_hz", self.bandwidth_hz, "must be > 0")
 
@@ -344,7 +413,12 @@ def apply_runtime(cfg: Any) -> None:
     """Process-wide settings of a run: torch's intra-op thread count."""
     threads = cfg.get("torch_threads")
     if threads is not None:
-        require(isinstance(threads, int) and threads > 0, "torch_threads", threads, "must be a positive count or null")
+        require(
+            isinstance(threads, int) and threads > 0,
+            "torch_threads",
+            threads,
+            "must be a positive count or null",
+        )
         import torch
 
         torch.set_num_threads(threads)
@@ -370,13 +444,21 @@ class PriorityConfig:
     values: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def validate(self, path: str) -> None:
-        require(sorted(self.attribute_order) == sorted(PRIORITY_ATTRIBUTES), f"{path}.attribute_order",
-                self.attribute_order, f"must order exactly {PRIORITY_ATTRIBUTES}")
+        require(
+            sorted(self.attribute_order) == sorted(PRIORITY_ATTRIBUTES),
+            f"{path}.attribute_order",
+            self.attribute_order,
+            f"must order exactly {PRIORITY_ATTRIBUTES}",
+        )
         for kind in MISSION_TYPES:
             require(kind in self.values, f"{path}.values", sorted(self.values), f"needs values for {kind}")
             got = self.values[kind]
-            require(sorted(got) == sorted(PRIORITY_ATTRIBUTES), f"{path}.values.{kind}", got,
-                    f"needs exactly {PRIORITY_ATTRIBUTES}")
+            require(
+                sorted(got) == sorted(PRIORITY_ATTRIBUTES),
+                f"{path}.values.{kind}",
+                got,
+                f"needs exactly {PRIORITY_ATTRIBUTES}",
+            )
 
 
 @dataclass
@@ -385,8 +467,12 @@ class MissionGenConfig:
     priority: PriorityConfig = field(default_factory=PriorityConfig)
 
     def validate(self, path: str) -> None:
-        require(self.generation in ("poisson", "exact"), f"{path}.generation", self.generation,
-                "must be 'poisson' or 'exact'")
+        require(
+            self.generation in ("poisson", "exact"),
+            f"{path}.generation",
+            self.generation,
+            "must be 'poisson' or 'exact'",
+        )
 
 
 @dataclass
@@ -400,8 +486,12 @@ class BurstConfig:
     def validate(self, path: str) -> None:
         require(0.0 <= self.share <= 1.0, f"{path}.share", self.share, "a share must lie in [0, 1]")
         if self.rate_per_sat_slot is not None:
-            require(self.rate_per_sat_slot >= 0, f"{path}.rate_per_sat_slot", self.rate_per_sat_slot,
-                    "a rate must be >= 0")
+            require(
+                self.rate_per_sat_slot >= 0,
+                f"{path}.rate_per_sat_slot",
+                self.rate_per_sat_slot,
+                "a rate must be >= 0",
+            )
         require(self.survival_slots > 0, f"{path}.survival_slots", self.survival_slots, "must be > 0")
         require(self.volume_gbit > 0, f"{path}.volume_gbit", self.volume_gbit, "must be > 0")
 
@@ -431,10 +521,18 @@ class ResourceConfig:
             require(getattr(self, name) > 0, f"{path}.{name}", getattr(self, name), "a capacity must be > 0")
         for name in ("sgl_tx_power_w", "isl_tx_power_w", "rx_power_w", "nominal_power_w", "harvest_power_w"):
             require(getattr(self, name) >= 0, f"{path}.{name}", getattr(self, name), "a power must be >= 0")
-        require(0.0 < self.depth_of_discharge <= 1.0, f"{path}.depth_of_discharge", self.depth_of_discharge,
-                "must lie in (0, 1]")
-        require(0.0 <= self.initial_battery_fraction <= 1.0, f"{path}.initial_battery_fraction",
-                self.initial_battery_fraction, "must lie in [0, 1]")
+        require(
+            0.0 < self.depth_of_discharge <= 1.0,
+            f"{path}.depth_of_discharge",
+            self.depth_of_discharge,
+            "must lie in (0, 1]",
+        )
+        require(
+            0.0 <= self.initial_battery_fraction <= 1.0,
+            f"{path}.initial_battery_fraction",
+            self.initial_battery_fraction,
+            "must lie in [0, 1]",
+        )
 
 
 ACTION_STRUCTURES = ("hierarchical", "independent", "direct", "flat")
@@ -460,10 +558,18 @@ class EnvConfig:
 
     def validate(self, path: str) -> None:
         require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")
-        require(self.action_structure in ACTION_STRUCTURES, f"{path}.action_structure", self.action_structure,
-                f"must be one of {ACTION_STRUCTURES}")
-        require(self.reward_scale_gbit > 0, f"{path}.reward_scale_gbit", self.reward_scale_gbit, "must be > 0")
-        require(self.tms_state in TMS_STATES, f"{path}.tms_state", self.tms_state, f"must be one of {TMS_STATES}")
+        require(
+            self.action_structure in ACTION_STRUCTURES,
+            f"{path}.action_structure",
+            self.action_structure,
+            f"must be one of {ACTION_STRUCTURES}",
+        )
+        require(
+            self.reward_scale_gbit > 0, f"{path}.reward_scale_gbit", self.reward_scale_gbit, "must be > 0"
+        )
+        require(
+            self.tms_state in TMS_STATES, f"{path}.tms_state", self.tms_state, f"must be one of {TMS_STATES}"
+        )
         require(self.reward in REWARDS, f"{path}.reward", self.reward, f"must be one of {REWARDS}")
 
 

@@ -72,7 +72,9 @@ def diagnose(cfg: Any) -> dict[str, Any]:
                 idl[view, 0] += int((sel & ~took).sum())
                 idl[view, 1] += int((sel & took).sum())
 
-    result = run_episodes(env, policy, bool(cfg.eval.deterministic), on_decision=count, seed=int(cfg.eval.seed))
+    result = run_episodes(
+        env, policy, bool(cfg.eval.deterministic), on_decision=count, seed=int(cfg.eval.seed)
+    )
     shares = {}
     for (group, name), count in counts.items():
         kinds = action_kinds(env, group, name)
@@ -80,16 +82,29 @@ def diagnose(cfg: Any) -> dict[str, Any]:
         by_kind: dict[str, float] = {}
         for kind, c in zip(kinds, count.tolist(), strict=True):
             by_kind[kind] = by_kind.get(kind, 0.0) + c / total
-        stage = "tms" if name == "tms_action" else ("flat" if env.structure == "flat" and group == "cs" else "bms")
+        stage = (
+            "tms"
+            if name == "tms_action"
+            else ("flat" if env.structure == "flat" and group == "cs" else "bms")
+        )
         shares[f"{group}/{stage}"] = by_kind
     idl_use = None
     if env.structure in ("hierarchical", "flat"):
-        idl_use = {view: {"idl_share": int(idl[v, 1]) / max(int(idl[v].sum()), 1), "decisions": int(idl[v].sum())}
-                   for v, view in enumerate(("no_station_in_view", "station_in_view"))}
+        idl_use = {
+            view: {"idl_share": int(idl[v, 1]) / max(int(idl[v].sum()), 1), "decisions": int(idl[v].sum())}
+            for v, view in enumerate(("no_station_in_view", "station_in_view"))
+        }
     episodes = result["episodes"]
-    return {"algorithm": cfg.algorithm.name, "scenario": cfg.scenario.name, "mode": cfg.mode.name,
-            "episodes": len(episodes), "completed": [e["completed"] for e in episodes],
-            "mcr": [e["mcr"] for e in episodes], "action_shares": shares, "cs_idl_use_when_feasible": idl_use}
+    return {
+        "algorithm": cfg.algorithm.name,
+        "scenario": cfg.scenario.name,
+        "mode": cfg.mode.name,
+        "episodes": len(episodes),
+        "completed": [e["completed"] for e in episodes],
+        "mcr": [e["mcr"] for e in episodes],
+        "action_shares": shares,
+        "cs_idl_use_when_feasible": idl_use,
+    }
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
@@ -97,14 +112,18 @@ def main(cfg: DictConfig) -> None:
     if cfg.checkpoint is not None:
         cfg.checkpoint = hydra.utils.to_absolute_path(cfg.checkpoint)
     result = diagnose(cfg)
-    print(f"{result['algorithm']} on {result['scenario']} ({result['mode']}), {result['episodes']} episodes, "
-          f"completed {result['completed']}")
+    print(
+        f"{result['algorithm']} on {result['scenario']} ({result['mode']}), {result['episodes']} episodes, "
+        f"completed {result['completed']}"
+    )
     for stage, shares in result["action_shares"].items():
         print(f"  {stage:9s} " + ", ".join(f"{k} {v:.3f}" for k, v in shares.items()))
     if result["cs_idl_use_when_feasible"] is not None:
         for view, row in result["cs_idl_use_when_feasible"].items():
-            print(f"  CS takes an IDL when one is feasible, {view.replace('_', ' ')}: {row['idl_share']:.3f} "
-                  f"of {row['decisions']} decisions")
+            print(
+                f"  CS takes an IDL when one is feasible, {view.replace('_', ' ')}: {row['idl_share']:.3f} "
+                f"of {row['decisions']} decisions"
+            )
     if cfg.eval.out is not None:
         out = hydra.utils.to_absolute_path(cfg.eval.out)
         write_json(result, out)

@@ -33,8 +33,9 @@ def make_eval_env(cfg: Any, plan: ContactPlan | None = None) -> CmsEnv:
     return env_from_config(cfg, plan=plan, batch_size=episodes, seed=int(cfg.eval.seed))
 
 
-def run_episodes(env: CmsEnv, policy, deterministic: bool, on_decision=None, seed: int | None = None
-                 ) -> dict[str, Any]:
+def run_episodes(
+    env: CmsEnv, policy, deterministic: bool, on_decision=None, seed: int | None = None
+) -> dict[str, Any]:
     """One episode per batch entry; per-episode results and their means and 95 % intervals.
     ``on_decision(td)``, if given, sees every slot's decisions before the env applies them (hicms.diagnose);
     ``seed``, if given, seeds torch's generator first, so that sampled actions repeat run to run."""
@@ -58,10 +59,12 @@ def run_episodes(env: CmsEnv, policy, deterministic: bool, on_decision=None, see
         row["stored_end"] = int(metrics["stored"][b])
         row["mcr"] = float(metrics["mcr"][b])
         row["per_domain"] = {
-            name: {"generated": int(metrics["generated_by_origin"][b, k]),
-                   "completed": int(metrics["completed_by_origin"][b, k]),
-                   "delivered": int(metrics["completed_by_deliverer"][b, k]),
-                   "cm_share_of_delivered": float(metrics["cm_share_by_deliverer"][b, k])}
+            name: {
+                "generated": int(metrics["generated_by_origin"][b, k]),
+                "completed": int(metrics["completed_by_origin"][b, k]),
+                "delivered": int(metrics["completed_by_deliverer"][b, k]),
+                "cm_share_of_delivered": float(metrics["cm_share_by_deliverer"][b, k]),
+            }
             for k, name in enumerate(names)
         }
         episodes.append(row)
@@ -78,18 +81,23 @@ def load_policy(cfg: Any, env: CmsEnv):
     agent = build_agent(cfg, env)
     if name in LEARNED:
         if cfg.get("checkpoint") is None:
-            raise ConfigError(f"algorithm={name} is learned: evaluation needs checkpoint=PATH "
-                              "(a checkpoint.pt written by hicms.train)")
+            raise ConfigError(
+                f"algorithm={name} is learned: evaluation needs checkpoint=PATH "
+                "(a checkpoint.pt written by hicms.train)"
+            )
         payload = load_checkpoint(cfg.checkpoint, checkpoint_meta(cfg, env))
         try:
             agent.learner.load_state_dict(payload["model"])
         except RuntimeError as err:
-            raise CheckpointError(f"checkpoint={cfg.checkpoint!r}: weights do not fit this model ({err})") from err
+            raise CheckpointError(
+                f"checkpoint={cfg.checkpoint!r}: weights do not fit this model ({err})"
+            ) from err
     return agent.policy
 
 
-def evaluate(cfg: Any, policy=None, plan: ContactPlan | None = None, out: str | Path | None = None
-             ) -> dict[str, Any]:
+def evaluate(
+    cfg: Any, policy=None, plan: ContactPlan | None = None, out: str | Path | None = None
+) -> dict[str, Any]:
     """Evaluate ``cfg.algorithm`` (its checkpoint for learned ones, unless ``policy`` is given)."""
     apply_runtime(cfg)
     name = check_algorithm(cfg)
@@ -100,8 +108,13 @@ def evaluate(cfg: Any, policy=None, plan: ContactPlan | None = None, out: str | 
     if policy is None:
         policy = load_policy(cfg, env)
         seed = int(cfg.eval.seed)
-    result = {"algorithm": name, "scenario": cfg.scenario.name, "mode": cfg.mode.name, "seed": int(cfg.seed),
-              **run_episodes(env, policy, bool(cfg.eval.deterministic), seed=seed)}
+    result = {
+        "algorithm": name,
+        "scenario": cfg.scenario.name,
+        "mode": cfg.mode.name,
+        "seed": int(cfg.seed),
+        **run_episodes(env, policy, bool(cfg.eval.deterministic), seed=seed),
+    }
     target = out if out is not None else cfg.eval.get("out")
     if target is not None:
         write_json(result, target)
@@ -125,8 +138,10 @@ def main(cfg: DictConfig) -> None:
         cfg.checkpoint = hydra.utils.to_absolute_path(cfg.checkpoint)
     result = evaluate(cfg)
     mean, ci = result["mean"], result["ci95"]
-    print(f"{result['algorithm']} on {result['scenario']} ({result['mode']}), {len(result['episodes'])} episodes: "
-          f"completed {mean['completed']:.1f} +- {ci['completed'] or 0:.1f}, MCR {mean['mcr']:.4f}")
+    print(
+        f"{result['algorithm']} on {result['scenario']} ({result['mode']}), {len(result['episodes'])} episodes: "
+        f"completed {mean['completed']:.1f} +- {ci['completed'] or 0:.1f}, MCR {mean['mcr']:.4f}"
+    )
     if cfg.eval.out is not None:
         print(f"wrote {cfg.eval.out}")
 

@@ -58,8 +58,13 @@ class ExperimentConfig:
     eval_seed_stride: int = 100
 
     def validate(self, path: str) -> None:
-        require(self.name is not None, f"{path}.name", self.name, "not a sweep: choose an experiment with "
-                f"+experiment=NAME (one of {', '.join(experiment_names())})")
+        require(
+            self.name is not None,
+            f"{path}.name",
+            self.name,
+            "not a sweep: choose an experiment with "
+            f"+experiment=NAME (one of {', '.join(experiment_names())})",
+        )
         require(self.x is not None, f"{path}.x", self.x, "give the config key on the x axis (or 'episode')")
         require(bool(self.metrics), f"{path}.metrics", self.metrics, "give at least one metric")
         for metric in self.metrics:
@@ -71,9 +76,15 @@ def check_metric(metric: str, path: str) -> None:
     """A metric is a field of an evaluation episode or ``per_domain.<domain>.<field>``."""
     parts = metric.split(".")
     ok = metric in EPISODE_METRICS or (
-        len(parts) == 3 and parts[0] == "per_domain" and parts[2] in DOMAIN_METRICS)
-    require(ok, path, metric, f"unknown metric (an episode field {EPISODE_METRICS} or "
-            f"per_domain.<domain>.<one of {DOMAIN_METRICS}>)")
+        len(parts) == 3 and parts[0] == "per_domain" and parts[2] in DOMAIN_METRICS
+    )
+    require(
+        ok,
+        path,
+        metric,
+        f"unknown metric (an episode field {EPISODE_METRICS} or "
+        f"per_domain.<domain>.<one of {DOMAIN_METRICS}>)",
+    )
 
 
 def metric_value(episode: dict[str, Any], metric: str) -> float:
@@ -89,17 +100,25 @@ def experiment_config(cfg: Any) -> ExperimentConfig:
     exp = build(ExperimentConfig, to_container(cfg.get("experiment")), "experiment")
     for key, label in ((exp.x, "experiment.x"), (exp.panel, "experiment.panel")):
         if key is not None and key != EPISODE_X:
-            require(OmegaConf.select(cfg, key, default=_ABSENT) is not _ABSENT, label, key,
-                    "no such config key")
+            require(
+                OmegaConf.select(cfg, key, default=_ABSENT) is not _ABSENT, label, key, "no such config key"
+            )
     episodes = int(cfg.eval.episodes)
-    require(exp.eval_seed_stride == 0 or exp.eval_seed_stride >= episodes, "experiment.eval_seed_stride",
-            exp.eval_seed_stride, f"seeds would share mission draws: use 0 or at least "
-            f"eval.episodes={episodes}")
+    require(
+        exp.eval_seed_stride == 0 or exp.eval_seed_stride >= episodes,
+        "experiment.eval_seed_stride",
+        exp.eval_seed_stride,
+        f"seeds would share mission draws: use 0 or at least eval.episodes={episodes}",
+    )
     domains = [str(d.name) for d in cfg.scenario.domains.values()]
     for metric in exp.metrics:
         if metric.startswith("per_domain."):
-            require(metric.split(".")[1] in domains, "experiment.metrics", metric,
-                    f"scenario {cfg.scenario.name} has domains {domains}")
+            require(
+                metric.split(".")[1] in domains,
+                "experiment.metrics",
+                metric,
+                f"scenario {cfg.scenario.name} has domains {domains}",
+            )
     return exp
 
 
@@ -112,10 +131,19 @@ def point_of(cfg: Any) -> dict[str, Any]:
             return None
         return to_container(OmegaConf.select(cfg, key, default=None))
 
-    return {"experiment": exp.get("name"), "algorithm": cfg.algorithm.name, "scenario": cfg.scenario.name,
-            "mode": cfg.mode.name, "n_domains": len(cfg.scenario.domains), "seed": int(cfg.seed),
-            "x_key": exp.get("x"), "x": value(exp.get("x")), "panel_key": exp.get("panel"),
-            "panel": value(exp.get("panel")), "spec": to_container(exp)}
+    return {
+        "experiment": exp.get("name"),
+        "algorithm": cfg.algorithm.name,
+        "scenario": cfg.scenario.name,
+        "mode": cfg.mode.name,
+        "n_domains": len(cfg.scenario.domains),
+        "seed": int(cfg.seed),
+        "x_key": exp.get("x"),
+        "x": value(exp.get("x")),
+        "panel_key": exp.get("panel"),
+        "panel": value(exp.get("panel")),
+        "spec": to_container(exp),
+    }
 
 
 # Bump whenever a change of the code alters any job's result (the env's semantics, training, evaluation):
@@ -226,8 +254,9 @@ def sweep_jobs(name: str, overrides: list[str] | tuple[str, ...] = ()) -> list[l
     require(name in experiment_names(), "experiment", name, f"known: {', '.join(experiment_names())}")
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        hydra_cfg = hydra_compose(config_name="config", overrides=[f"+experiment={name}"],
-                                  return_hydra_config=True).hydra
+        hydra_cfg = hydra_compose(
+            config_name="config", overrides=[f"+experiment={name}"], return_hydra_config=True
+        ).hydra
         params = [f"{key}={value}" for key, value in hydra_cfg.sweeper.params.items()]
         # with the config loader, glob() sweeps over a config group can list the group's options
         parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
@@ -236,8 +265,9 @@ def sweep_jobs(name: str, overrides: list[str] | tuple[str, ...] = ()) -> list[l
     return BasicSweeper.split_arguments(parsed, None)[0]
 
 
-def pending_jobs(archive: str | Path, names: list[str], overrides: list[str] | tuple[str, ...] = ()
-                 ) -> dict[str, tuple[int, list[list[str]]]]:
+def pending_jobs(
+    archive: str | Path, names: list[str], overrides: list[str] | tuple[str, ...] = ()
+) -> dict[str, tuple[int, list[list[str]]]]:
     """For each experiment, its number of jobs and those of them without a finished result of their identity
     under ``archive``: what a sweep with ``train.reuse_from=ARCHIVE`` would still run."""
     from hydra import compose as hydra_compose
@@ -250,8 +280,11 @@ def pending_jobs(archive: str | Path, names: list[str], overrides: list[str] | t
     out = {}
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         for name, jobs in plans.items():
-            missing = [job for job in jobs
-                       if job_identity(hydra_compose(config_name="config", overrides=job)) not in index]
+            missing = [
+                job
+                for job in jobs
+                if job_identity(hydra_compose(config_name="config", overrides=job)) not in index
+            ]
             out[name] = (len(jobs), missing)
     return out
 
@@ -261,10 +294,16 @@ def code_commit() -> str | None:
     checkout. Recorded in every result, so a report of archived runs can name the code that made them."""
     repo = CONF_DIR.parent
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
-                               capture_output=True, text=True, check=True).stdout.strip()
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=repo,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return None
     return f"{head} (with uncommitted changes)" if dirty else head
@@ -281,22 +320,37 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
     out = job_dir / RESULT_FILE
     try:
         identity = job_identity(cfg)
-    except Exception:  # a configuration that cannot be identified runs, and fails there with its error recorded
+    except (
+        Exception
+    ):  # a configuration that cannot be identified runs, and fails there with its error recorded
         identity = None
     resume = OmegaConf.select(cfg, "train.resume", default=False)
     if identity is not None and resume and (done := finished_result(out, identity)):
         return done
     source = OmegaConf.select(cfg, "train.reuse_from", default=None)
-    if identity is not None and source is not None and (found := reusable_result(source, identity)) is not None:
+    if (
+        identity is not None
+        and source is not None
+        and (found := reusable_result(source, identity)) is not None
+    ):
         record, path = found
-        record = {**record, **point_of(cfg), "overrides": list(overrides), "identity": identity,
-                  "reused_from": str(path)}
+        record = {
+            **record,
+            **point_of(cfg),
+            "overrides": list(overrides),
+            "identity": identity,
+            "reused_from": str(path),
+        }
         write_json(record, out)
         return record
     out.unlink(missing_ok=True)  # a stale result must not outlive a rerun that dies without writing one
     started = time.perf_counter()
-    record: dict[str, Any] = {"experiment": None, "overrides": list(overrides), "identity": identity,
-                              "code": code_commit()}
+    record: dict[str, Any] = {
+        "experiment": None,
+        "overrides": list(overrides),
+        "identity": identity,
+        "code": code_commit(),
+    }
     try:
         record.update(point_of(cfg))
         exp = experiment_config(cfg)
@@ -309,8 +363,12 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
         else:
             evaluation, history, train_s = evaluate(cfg), None, 0.0
     except BaseException as err:
-        record.update(status="failed", error=f"{type(err).__name__}: {err}",
-                      traceback=traceback.format_exc(), wall_s=time.perf_counter() - started)
+        record.update(
+            status="failed",
+            error=f"{type(err).__name__}: {err}",
+            traceback=traceback.format_exc(),
+            wall_s=time.perf_counter() - started,
+        )
         write_json(record, out)
         raise
     record.update(evaluation)
@@ -326,8 +384,10 @@ def main(cfg: DictConfig) -> None:
     hc = HydraConfig.get()
     record = run_point(cfg, hc.runtime.output_dir, list(hc.overrides.task))
     mean = record["mean"]
-    print(f"{record['experiment']} {' '.join(record['overrides'])}: completed {mean['completed']:.1f}, "
-          f"MCR {mean['mcr']:.4f} ({record['wall_s']:.0f} s)")
+    print(
+        f"{record['experiment']} {' '.join(record['overrides'])}: completed {mean['completed']:.1f}, "
+        f"MCR {mean['mcr']:.4f} ({record['wall_s']:.0f} s)"
+    )
 
 
 if __name__ == "__main__":

@@ -45,12 +45,28 @@ NPZ_NAME = "contact_plan.npz"
 ION_NAME = "contact_plan.txt"
 # the npz holds exactly these keys (docs/contact_plan.md)
 NPZ_KEYS = (
-    "epoch_utc", "slot_s", "n_slots",
-    "elevation_mask_deg", "los_margin_km", "earth_radius_km", "propagator",
-    "sat_domain", "sat_plane", "sat_slot", "sat_is_cs", "sat_elements", "sat_pos_ecef_km",
-    "station_lat_deg", "station_lon_deg", "station_alt_m",
-    "sgl_visible", "sunlit_s",
-    "link_edges", "link_kind", "link_feasible", "link_rate_mbps",
+    "epoch_utc",
+    "slot_s",
+    "n_slots",
+    "elevation_mask_deg",
+    "los_margin_km",
+    "earth_radius_km",
+    "propagator",
+    "sat_domain",
+    "sat_plane",
+    "sat_slot",
+    "sat_is_cs",
+    "sat_elements",
+    "sat_pos_ecef_km",
+    "station_lat_deg",
+    "station_lon_deg",
+    "station_alt_m",
+    "sgl_visible",
+    "sunlit_s",
+    "link_edges",
+    "link_kind",
+    "link_feasible",
+    "link_rate_mbps",
 )
 BYTES_PER_S_PER_MBPS = 1.0e6 / 8.0
 
@@ -137,8 +153,9 @@ def rate_bytes_s(rate_mbps: np.ndarray) -> np.ndarray:
     return np.rint(np.asarray(rate_mbps, dtype=np.float64) * BYTES_PER_S_PER_MBPS).astype(np.int64)
 
 
-def _merged_runs(feasible: np.ndarray, rate: np.ndarray, range_km: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _merged_runs(
+    feasible: np.ndarray, rate: np.ndarray, range_km: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Maximal runs of consecutive feasible slots with one rate, per column of [T, L] arrays.
 
     Returns (column, start slot, stop slot exclusive, rate, largest range in the run), by column then time.
@@ -167,12 +184,19 @@ def ion_contacts(plan: ContactPlan) -> Contacts:
     edges = plan.topology.edges.cpu().numpy()
     sgl_range = torch.linalg.vector_norm(plan.sat_pos_ecef_km[:, :, None] - plan.station_ecef_km, dim=-1)
     # columns: the E links, then the N x G satellite-station pairs (satellite-major)
-    feasible = np.concatenate((plan.link_feasible.cpu().numpy(),
-                               plan.sgl_visible.cpu().numpy().reshape(plan.n_slots, -1)), axis=1)
-    rate = np.concatenate((rate_bytes_s(plan.link_rate_mbps.cpu().numpy()),
-                           rate_bytes_s(plan.sgl_rate_mbps.cpu().numpy()).reshape(plan.n_slots, -1)), axis=1)
-    range_km = np.concatenate((plan.link_range_km.cpu().numpy(),
-                               sgl_range.cpu().numpy().reshape(plan.n_slots, -1)), axis=1)
+    feasible = np.concatenate(
+        (plan.link_feasible.cpu().numpy(), plan.sgl_visible.cpu().numpy().reshape(plan.n_slots, -1)), axis=1
+    )
+    rate = np.concatenate(
+        (
+            rate_bytes_s(plan.link_rate_mbps.cpu().numpy()),
+            rate_bytes_s(plan.sgl_rate_mbps.cpu().numpy()).reshape(plan.n_slots, -1),
+        ),
+        axis=1,
+    )
+    range_km = np.concatenate(
+        (plan.link_range_km.cpu().numpy(), sgl_range.cpu().numpy().reshape(plan.n_slots, -1)), axis=1
+    )
     node_a = np.concatenate((edges[:, 0] + 1, np.repeat(np.arange(n_sats), n_stations) + 1))
     node_b = np.concatenate((edges[:, 1] + 1, np.tile(np.arange(n_stations), n_sats) + n_sats + 1))
 
@@ -183,8 +207,14 @@ def ion_contacts(plan: ContactPlan) -> Contacts:
     dst = np.concatenate((node_b[column], node_a[column]))
     start, stop, rate_run, owlt = (np.tile(a, 2) for a in (start, stop, rate_run, owlt))
     order = np.lexsort((dst, src, start))
-    return Contacts(start_slot=start[order], stop_slot=stop[order], src=src[order], dst=dst[order],
-                    rate_bytes_s=rate_run[order], owlt_s=owlt[order])
+    return Contacts(
+        start_slot=start[order],
+        stop_slot=stop[order],
+        src=src[order],
+        dst=dst[order],
+        rate_bytes_s=rate_run[order],
+        owlt_s=owlt[order],
+    )
 
 
 def _seconds_text(slots: np.ndarray, slot_s: float) -> list[str]:
@@ -215,11 +245,15 @@ def ion_header(plan: ContactPlan) -> list[str]:
     for k, (name, domain) in enumerate(zip(plan.domain_names, plan.domains, strict=True)):
         con = domain.constellation
         n_k = int((topo.sat_domain == k).sum())
-        lines.append(f"# nodes {first}..{first + n_k - 1}: domain {name} ({con.planes} planes x "
-                     f"{con.sats_per_plane}, node = {first} + plane * {con.sats_per_plane} + slot)")
+        lines.append(
+            f"# nodes {first}..{first + n_k - 1}: domain {name} ({con.planes} planes x "
+            f"{con.sats_per_plane}, node = {first} + plane * {con.sats_per_plane} + slot)"
+        )
         first += n_k
-    lines += [f"# node {n_sats + 1 + g}: station {s.name} ({s.latitude_deg:.4f}, {s.longitude_deg:.4f})"
-              for g, s in enumerate(plan.stations)]
+    lines += [
+        f"# node {n_sats + 1 + g}: station {s.name} ({s.latitude_deg:.4f}, {s.longitude_deg:.4f})"
+        for g, s in enumerate(plan.stations)
+    ]
     return lines
 
 
@@ -230,10 +264,14 @@ def write_ion(plan: ContactPlan, path: str | Path) -> Path:
     start = _seconds_text(c.start_slot, plan.slot_s)
     stop = _seconds_text(c.stop_slot, plan.slot_s)
     src, dst = c.src.tolist(), c.dst.tolist()
-    body = [f"a contact +{a} +{b} {f} {t} {r}"
-            for a, b, f, t, r in zip(start, stop, src, dst, c.rate_bytes_s.tolist(), strict=True)]
-    body += [f"a range +{a} +{b} {f} {t} {o}"
-             for a, b, f, t, o in zip(start, stop, src, dst, c.owlt_s.tolist(), strict=True)]
+    body = [
+        f"a contact +{a} +{b} {f} {t} {r}"
+        for a, b, f, t, r in zip(start, stop, src, dst, c.rate_bytes_s.tolist(), strict=True)
+    ]
+    body += [
+        f"a range +{a} +{b} {f} {t} {o}"
+        for a, b, f, t, o in zip(start, stop, src, dst, c.owlt_s.tolist(), strict=True)
+    ]
     with _atomic_open(path, "w") as fh:
         fh.write("\n".join(ion_header(plan) + body) + "\n")
     return path
@@ -273,8 +311,12 @@ def read_ion(path: str | Path) -> IonPlan:
     missing = [k for k in ("slot_s", "n_slots", "n_satellites", "n_stations") if k not in meta]
     if missing:
         raise ValueError(f"{path}: header lacks '# {missing[0]}: ...' (not a plan written by hicms.export)")
-    plan = IonPlan(slot_s=float(meta["slot_s"]), n_slots=int(meta["n_slots"]),
-                   n_sats=int(meta["n_satellites"]), n_stations=int(meta["n_stations"]))
+    plan = IonPlan(
+        slot_s=float(meta["slot_s"]),
+        n_slots=int(meta["n_slots"]),
+        n_sats=int(meta["n_satellites"]),
+        n_stations=int(meta["n_stations"]),
+    )
     tables = {"contact": plan.rate_bytes_s, "range": plan.owlt_s}
     for number, tokens in commands:
         where = f"{path}:{number}"
@@ -317,8 +359,15 @@ def main(cfg: DictConfig) -> None:
     directory = Path(hydra.utils.to_absolute_path(cfg.export.dir))
     plan = build_contact_plan(plan_config(cfg), device=cfg.device).to("cpu")
     npz, txt = export_plan(plan, directory)
-    log.info("%s: %d satellites, %d stations, %d links, %d slots of %g s", cfg.scenario.name, plan.n_sats,
-             plan.n_stations, plan.topology.edges.shape[0], plan.n_slots, plan.slot_s)
+    log.info(
+        "%s: %d satellites, %d stations, %d links, %d slots of %g s",
+        cfg.scenario.name,
+        plan.n_sats,
+        plan.n_stations,
+        plan.topology.edges.shape[0],
+        plan.n_slots,
+        plan.slot_s,
+    )
     log.info("wrote %s and %s", npz, txt)
 
 

@@ -30,7 +30,13 @@ def make_logger(cfg: Any, run_dir: Path, exp_name: str):
     if mode not in ("offline", "online", "disabled"):
         raise ConfigError(f"logger.mode={mode!r}: must be offline, online or disabled")
     return WandbLogger(
-        exp_name=exp_name, offline=mode == "offline", save_dir=str(run_dir), project=cfg.logger.project,
-        group=cfg.logger.group, tags=list(cfg.logger.tags), mode=mode,
-        config=OmegaConf.to_container(cfg, resolve=True), log_env_packages=False,
+        exp_name=exp_name,
+        offline=mode == "offline",
+        save_dir=str(run_dir),
+        project=cfg.logger.project,
+        group=cfg.logger.group,
+        tags=list(cfg.logger.tags),
+        mode=mode,
+        config=OmegaConf.to_container(cfg, resolve=True),
+        log_env_packages=False,
     )

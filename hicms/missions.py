@@ -23,7 +23,9 @@ from hicms.config import (
 def attribute_weights(order: list[str]) -> dict[str, float]:
     """W_f from 0-1 pairwise scoring: I_xy = 1 if x ranks above y, 0.5 for x = y, 0 otherwise."""
     n = len(order)
-    scores = {name: sum(1.0 if i < j else 0.5 if i == j else 0.0 for j in range(n)) for i, name in enumerate(order)}
+    scores = {
+        name: sum(1.0 if i < j else 0.5 if i == j else 0.0 for j in range(n)) for i, name in enumerate(order)
+    }
     total = sum(scores.values())
     return {name: s / total for name, s in scores.items()}
 
@@ -47,8 +49,9 @@ class MissionClass:
     total: int  # the exact total, used by generation="exact"
 
 
-def mission_classes(domains: list[DomainConfig], n_slots: int, gen: MissionGenConfig, burst: BurstConfig
-                    ) -> list[MissionClass]:
+def mission_classes(
+    domains: list[DomainConfig], n_slots: int, gen: MissionGenConfig, burst: BurstConfig
+) -> list[MissionClass]:
     """Common missions per domain and, in Mode 2, burst CMs that keep Mode 1's total (MODEL.md section 7)."""
     priority = mission_priorities(gen.priority)
     classes = []
@@ -62,15 +65,34 @@ def mission_classes(domains: list[DomainConfig], n_slots: int, gen: MissionGenCo
                 if burst_total > total:
                     raise ConfigError(
                         f"mode.burst.rate_per_sat_slot={burst.rate_per_sat_slot}: {burst_total:.0f} burst missions "
-                        f"exceed domain {dom.name}'s {total} missions, and Mode 2 keeps Mode 1's total")
+                        f"exceed domain {dom.name}'s {total} missions, and Mode 2 keeps Mode 1's total"
+                    )
             else:
                 burst_total = burst.share * total
         common = total - burst_total
-        classes.append(MissionClass(k, dom.missions.volume_gbit, dom.missions.survival_slots,
-                                    priority[dom.mission_type], False, common / (n_sats * n_slots), round(common)))
+        classes.append(
+            MissionClass(
+                k,
+                dom.missions.volume_gbit,
+                dom.missions.survival_slots,
+                priority[dom.mission_type],
+                False,
+                common / (n_sats * n_slots),
+                round(common),
+            )
+        )
         if burst_total > 0:
-            classes.append(MissionClass(k, burst.volume_gbit, burst.survival_slots, 0.0, True,
-                                        burst_total / (n_sats * n_slots), round(burst_total)))
+            classes.append(
+                MissionClass(
+                    k,
+                    burst.volume_gbit,
+                    burst.survival_slots,
+                    0.0,
+                    True,
+                    burst_total / (n_sats * n_slots),
+                    round(burst_total),
+                )
+            )
     return classes
 
 
@@ -83,8 +105,14 @@ def serving_rank(classes: list[MissionClass]) -> torch.Tensor:
     return torch.tensor([levels.index((not c.burst, -c.priority)) for c in classes], dtype=torch.long)
 
 
-def draw_missions(classes: list[MissionClass], sat_offset: list[int], sat_count: list[int], n_slots: int,
-                  exact: bool, generator: torch.Generator) -> dict[str, torch.Tensor]:
+def draw_missions(
+    classes: list[MissionClass],
+    sat_offset: list[int],
+    sat_count: list[int],
+    n_slots: int,
+    exact: bool,
+    generator: torch.Generator,
+) -> dict[str, torch.Tensor]:
     """One episode's missions as 1-D tensors sorted by (created slot, origin, serving key); CPU."""
     created, origin, cls = [], [], []
     for c, mc in enumerate(classes):
@@ -103,8 +131,14 @@ def draw_missions(classes: list[MissionClass], sat_offset: list[int], sat_count:
     return order_pool(torch.cat(created), torch.cat(origin), torch.cat(cls), classes, n_slots, sum(sat_count))
 
 
-def order_pool(created: torch.Tensor, origin: torch.Tensor, cls: torch.Tensor, classes: list[MissionClass],
-               n_slots: int, n_sats: int) -> dict[str, torch.Tensor]:
+def order_pool(
+    created: torch.Tensor,
+    origin: torch.Tensor,
+    cls: torch.Tensor,
+    classes: list[MissionClass],
+    n_slots: int,
+    n_sats: int,
+) -> dict[str, torch.Tensor]:
     """Deadlines and serving keys of given missions, sorted by (created slot, origin, serving key)."""
     created, origin, cls = (torch.as_tensor(x, dtype=torch.long) for x in (created, origin, cls))
     if created.numel() and (int(created.min()) < 0 or int(created.max()) >= n_slots):
@@ -119,8 +153,13 @@ def order_pool(created: torch.Tensor, origin: torch.Tensor, cls: torch.Tensor, c
     n_classes, horizon = len(classes), n_slots + max(mc.survival_slots for mc in classes) + 1
     # serving order within one holder: burst, priority, least remaining survival (deadline), oldest
     key = (rank[cls] * horizon + deadline) * (n_slots + 1) + created
-    order = torch.argsort((created * n_sats + origin) * (n_classes * horizon * (n_slots + 1)) + key, stable=True)
+    order = torch.argsort(
+        (created * n_sats + origin) * (n_classes * horizon * (n_slots + 1)) + key, stable=True
+    )
     return {
-        "created": created[order], "origin": origin[order], "cls": cls[order],
-        "deadline": deadline[order], "key": key[order],
+        "created": created[order],
+        "origin": origin[order],
+        "cls": cls[order],
+        "deadline": deadline[order],
+        "key": key[order],
     }

@@ -57,8 +57,15 @@ def batched_orthogonal(shape: tuple[int, ...], gain: float) -> torch.Tensor:
 class AgentLinear(nn.Module):
     """y_i = x_i W_i + b_i for each agent i (or one shared W), orthogonally initialised."""
 
-    def __init__(self, n_agents: int, n_in: int, n_out: int, share_params: bool, gain: float,
-                 lead: tuple[int, ...] = ()):
+    def __init__(
+        self,
+        n_agents: int,
+        n_in: int,
+        n_out: int,
+        share_params: bool,
+        gain: float,
+        lead: tuple[int, ...] = (),
+    ):
         super().__init__()
         copies = 1 if share_params else n_agents
         self.weight = nn.Parameter(batched_orthogonal((copies, *lead, n_in, n_out), gain))
@@ -76,13 +83,24 @@ class AgentLinear(nn.Module):
 class FourBranchNet(nn.Module):
     """Four FC input branches (one per feature type), concatenated, one FC layer, a linear head."""
 
-    def __init__(self, n_agents: int, n_entities: int, n_out: int, branch_width: int, hidden_width: int,
-                 share_params: bool, head_gain: float):
+    def __init__(
+        self,
+        n_agents: int,
+        n_entities: int,
+        n_out: int,
+        branch_width: int,
+        hidden_width: int,
+        share_params: bool,
+        head_gain: float,
+    ):
         super().__init__()
         relu_gain = math.sqrt(2.0)
-        self.branches = AgentLinear(n_agents, n_entities, branch_width, share_params, relu_gain,
-                                    lead=(FEATURE_TYPES,))
-        self.joint = AgentLinear(n_agents, FEATURE_TYPES * branch_width, hidden_width, share_params, relu_gain)
+        self.branches = AgentLinear(
+            n_agents, n_entities, branch_width, share_params, relu_gain, lead=(FEATURE_TYPES,)
+        )
+        self.joint = AgentLinear(
+            n_agents, FEATURE_TYPES * branch_width, hidden_width, share_params, relu_gain
+        )
         self.head = AgentLinear(n_agents, hidden_width, n_out, share_params, head_gain)
 
     def forward(self, joint_state: torch.Tensor) -> torch.Tensor:
@@ -94,8 +112,15 @@ class FourBranchNet(nn.Module):
 
 def make_actor(stage: Stage, branch_width: int, hidden_width: int, share_params: bool) -> ProbabilisticActor:
     """Masked-softmax actor: infeasible actions get probability 0."""
-    net = FourBranchNet(stage.n_agents, stage.n_entities, stage.n_actions, branch_width, hidden_width,
-                        share_params, head_gain=0.01)
+    net = FourBranchNet(
+        stage.n_agents,
+        stage.n_entities,
+        stage.n_actions,
+        branch_width,
+        hidden_width,
+        share_params,
+        head_gain=0.01,
+    )
     logits = TensorDictModule(net, in_keys=[stage.observation], out_keys=[stage.entry("logits")])
     return ProbabilisticActor(
         logits,
@@ -109,8 +134,9 @@ def make_actor(stage: Stage, branch_width: int, hidden_width: int, share_params:
 
 def make_critic(stage: Stage, branch_width: int, hidden_width: int, share_params: bool) -> TensorDictModule:
     """Linear-head critic writing the stage's state value."""
-    net = FourBranchNet(stage.n_agents, stage.n_entities, 1, branch_width, hidden_width, share_params,
-                        head_gain=1.0)
+    net = FourBranchNet(
+        stage.n_agents, stage.n_entities, 1, branch_width, hidden_width, share_params, head_gain=1.0
+    )
     return TensorDictModule(net, in_keys=[stage.observation], out_keys=[stage.entry("state_value")])
 
 

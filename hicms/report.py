@@ -39,7 +39,12 @@ from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
 from hicms.stats import mean_ci95
 
 OK, FAILED, NO_RESULT, UNREADABLE, NOT_STARTED = (
-    "ok", "failed", "no result.json (killed, or still running)", "unreadable result.json", "not started")
+    "ok",
+    "failed",
+    "no result.json (killed, or still running)",
+    "unreadable result.json",
+    "not started",
+)
 # the training-curve summary of convergence tables: mean training MCR over this share of the last episodes
 TAIL_SHARE = 0.1
 # Mode 1 before Mode 2 wherever modes are listed
@@ -48,7 +53,8 @@ _MODE_ORDER = {"common": 0, "burst": 1}
 _NOT_POINT = re.compile(r"^(seed|train\.(resume|progress|checkpoint_every)|logger(\..*)?)$")
 # overrides that do not change the problem an upper bound is computed for
 _NOT_PROBLEM = re.compile(
-    r"^(experiment|algorithm|seed|scenario|mode|train|eval|logger|device|checkpoint|bound|hydra)(\.|$)")
+    r"^(experiment|algorithm|seed|scenario|mode|train|eval|logger|device|checkpoint|bound|hydra)(\.|$)"
+)
 
 
 def override_key(override: str) -> str:
@@ -88,7 +94,8 @@ class Job:
 
     def text(self) -> str:
         return f"`{self.name}` ({' '.join(self.overrides)}): {self.status}" + (
-            f": {self.error}" if self.error else "")
+            f": {self.error}" if self.error else ""
+        )
 
 
 def _rel(root: Path, path: Path) -> str:
@@ -118,9 +125,14 @@ def _from_config(path: Path) -> dict[str, Any]:
             node = OmegaConf.create({"v": OmegaConf.select(cfg, key)})
             return OmegaConf.to_container(node, resolve=True)["v"]
 
-        return {"experiment": exp.get("name"), "algorithm": OmegaConf.select(cfg, "algorithm.name"),
-                "seed": OmegaConf.select(cfg, "seed"), "x": select(exp.get("x")),
-                "panel": select(exp.get("panel")), "spec": OmegaConf.to_container(exp, resolve=True)}
+        return {
+            "experiment": exp.get("name"),
+            "algorithm": OmegaConf.select(cfg, "algorithm.name"),
+            "seed": OmegaConf.select(cfg, "seed"),
+            "x": select(exp.get("x")),
+            "panel": select(exp.get("panel")),
+            "spec": OmegaConf.to_container(exp, resolve=True),
+        }
     except Exception:  # a damaged config still leaves the overrides to go by
         return {}
 
@@ -143,20 +155,34 @@ def read_job(root: Path, job_dir: Path) -> Job | None:
     info = _from_config(hydra_dir / "config.yaml") if (hydra_dir / "config.yaml").is_file() else {}
     if result is not None:
         overrides = overrides or [str(o) for o in result.get("overrides", [])]
-        info.update({k: result[k] for k in ("experiment", "algorithm", "seed", "x", "panel")
-                     if result.get(k) is not None})
+        info.update(
+            {
+                k: result[k]
+                for k in ("experiment", "algorithm", "seed", "x", "panel")
+                if result.get(k) is not None
+            }
+        )
         if result.get("spec"):
             info["spec"] = result["spec"]
     experiment = info.get("experiment") or override_value(overrides, "experiment")
     if experiment is None:
         return None
     seed = info.get("seed") if info.get("seed") is not None else override_value(overrides, "seed")
-    return Job(name=_rel(root, job_dir), sweep=_sweep_of(root, job_dir), overrides=tuple(overrides),
-               status=status, experiment=str(experiment),
-               algorithm=info.get("algorithm") or override_value(overrides, "algorithm"),
-               seed=None if seed is None else int(seed), x=info.get("x"), panel=info.get("panel"),
-               result=result, spec=info.get("spec"), error=error,
-               mtime=result_path.stat().st_mtime if result_path.is_file() else 0.0)
+    return Job(
+        name=_rel(root, job_dir),
+        sweep=_sweep_of(root, job_dir),
+        overrides=tuple(overrides),
+        status=status,
+        experiment=str(experiment),
+        algorithm=info.get("algorithm") or override_value(overrides, "algorithm"),
+        seed=None if seed is None else int(seed),
+        x=info.get("x"),
+        panel=info.get("panel"),
+        result=result,
+        spec=info.get("spec"),
+        error=error,
+        mtime=result_path.stat().st_mtime if result_path.is_file() else 0.0,
+    )
 
 
 def planned_jobs(multirun_yaml: Path) -> list[tuple[str, ...]]:
@@ -217,9 +243,17 @@ def gather(root: Path) -> list[Job]:
             if frozenset(overrides) in have or name is None:
                 continue
             seed = override_value(overrides, "seed")
-            jobs.append(Job(name=f"{sweep}/{num}", sweep=sweep, overrides=overrides, status=NOT_STARTED,
-                            experiment=str(name), algorithm=override_value(overrides, "algorithm"),
-                            seed=None if seed is None else int(seed)))
+            jobs.append(
+                Job(
+                    name=f"{sweep}/{num}",
+                    sweep=sweep,
+                    overrides=overrides,
+                    status=NOT_STARTED,
+                    experiment=str(name),
+                    algorithm=override_value(overrides, "algorithm"),
+                    seed=None if seed is None else int(seed),
+                )
+            )
     return jobs
 
 
@@ -306,16 +340,23 @@ def build_experiments(jobs: list[Job]) -> list[Experiment]:
         _label_series(cells)
         done = {(job.point, seed) for c in cells for seed, job in c.runs.items()}
         unfinished = sorted((j for j in exp_jobs if j.status != OK), key=lambda j: j.name)
-        experiments.append(Experiment(name, _spec(name, exp_jobs), cells,
-                                      [j for j in unfinished if (j.point, j.seed) not in done],
-                                      [j for j in unfinished if (j.point, j.seed) in done]))
+        experiments.append(
+            Experiment(
+                name,
+                _spec(name, exp_jobs),
+                cells,
+                [j for j in unfinished if (j.point, j.seed) not in done],
+                [j for j in unfinished if (j.point, j.seed) in done],
+            )
+        )
     return experiments
 
 
 def _cell(name: str, point: frozenset[str], jobs: list[Job], seeds_of_sweep: dict[str, set[int]]) -> Cell:
     cell = Cell(name, point, jobs)
-    informed = sorted((j for j in jobs if j.algorithm is not None),
-                      key=lambda j: (j.status != OK, j.status == NOT_STARTED))
+    informed = sorted(
+        (j for j in jobs if j.algorithm is not None), key=lambda j: (j.status != OK, j.status == NOT_STARTED)
+    )
     if informed:
         cell.algorithm = informed[0].algorithm
         source = next((j for j in informed if j.status != NOT_STARTED), informed[0])
@@ -390,7 +431,7 @@ def seed_value(job: Job, metric: str) -> float:
         history = [h["mcr"] for h in job.result.get("history") or []]
         if not history:
             return math.nan
-        tail = history[-max(1, math.ceil(TAIL_SHARE * len(history))):]
+        tail = history[-max(1, math.ceil(TAIL_SHARE * len(history))) :]
         return sum(tail) / len(tail)
     episodes = job.result["episodes"]
     return sum(metric_value(e, metric) for e in episodes) / len(episodes)
@@ -495,10 +536,25 @@ def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) 
                     stats = [cell_stat(c, metric) for c in mine]
                     x = [xs.index(_hashable(c.x)) if categorical else c.x for c in mine]
                     mean, ci = [s.mean for s in stats], [s.ci95 or 0.0 for s in stats]
-                    ax.errorbar(x, mean, yerr=ci, marker="o", ms=4, lw=1.2, capsize=3, color=color, ls=ls,
-                                label=series)
-                ax.fill_between(x, [m - c for m, c in zip(mean, ci, strict=True)],
-                                [m + c for m, c in zip(mean, ci, strict=True)], color=color, alpha=0.18)
+                    ax.errorbar(
+                        x,
+                        mean,
+                        yerr=ci,
+                        marker="o",
+                        ms=4,
+                        lw=1.2,
+                        capsize=3,
+                        color=color,
+                        ls=ls,
+                        label=series,
+                    )
+                ax.fill_between(
+                    x,
+                    [m - c for m, c in zip(mean, ci, strict=True)],
+                    [m + c for m, c in zip(mean, ci, strict=True)],
+                    color=color,
+                    alpha=0.18,
+                )
             if categorical:
                 ax.set_xticks(range(len(xs)), [str(v) for v in xs])
             ax.set_xlabel(exp.spec.get("x_label") or exp.spec.get("x") or "x")
@@ -532,24 +588,38 @@ def experiment_tables(exp: Experiment, cells: list[Cell]) -> tuple[str, list[dic
     text, rows = [], []
     for metric in metrics:
         label = f"training MCR, last {TAIL_SHARE:.0%} of episodes" if metric == "train_tail" else metric
-        head = (([exp.spec.get("panel") or "panel"] if has_panel else [])
-                + ([] if exp.curve else [exp.spec.get("x") or "x"]) + series)
+        head = (
+            ([exp.spec.get("panel") or "panel"] if has_panel else [])
+            + ([] if exp.curve else [exp.spec.get("x") or "x"])
+            + series
+        )
         body = []
         for panel, x in places:
             line = ([str(panel)] if has_panel else []) + ([] if exp.curve else [str(x)])
             for s in series:
-                cell = next((c for c in cells if c.series == s and _same(c.panel, panel) and _same(c.x, x)),
-                            None)
+                cell = next(
+                    (c for c in cells if c.series == s and _same(c.panel, panel) and _same(c.x, x)), None
+                )
                 if cell is None:
                     line.append("")
                     continue
                 stat = cell_stat(cell, metric)
                 line.append(stat.text())
-                rows.append({"experiment": exp.name, "panel": cell.panel, "x": cell.x, "series": s,
-                             "algorithm": cell.algorithm, "metric": metric, "n_seeds": stat.n,
-                             "expected_seeds": stat.expected,
-                             "status": "ok" if stat.complete else "incomplete",
-                             "mean": stat.mean, "ci95": stat.ci95})
+                rows.append(
+                    {
+                        "experiment": exp.name,
+                        "panel": cell.panel,
+                        "x": cell.x,
+                        "series": s,
+                        "algorithm": cell.algorithm,
+                        "metric": metric,
+                        "n_seeds": stat.n,
+                        "expected_seeds": stat.expected,
+                        "status": "ok" if stat.complete else "incomplete",
+                        "mean": stat.mean,
+                        "ci95": stat.ci95,
+                    }
+                )
             body.append(line)
         text.append(f"**{label}** (mean ± 95 % CI over seeds)\n\n" + markdown_table(head, body))
     return "\n\n".join(text), rows
@@ -585,30 +655,56 @@ def paper_comparison(cells: list[Cell]) -> tuple[str, list[dict[str, Any]]]:
                 means[s] = stat.mean if stat and stat.complete else None
                 ours = stat.text() if stat else ""
                 if stat and stat.complete and mode == "burst":
-                    ours += (f" ({fmt(cell_stat(cell, 'completed_common').mean)}/"
-                             f"{fmt(cell_stat(cell, 'completed_burst').mean)})")
+                    ours += (
+                        f" ({fmt(cell_stat(cell, 'completed_common').mean)}/"
+                        f"{fmt(cell_stat(cell, 'completed_burst').mean)})"
+                    )
                 published = paper.get(k, {}).get(algorithm_of.get(s))
                 line += [ours, _paper_text(published)]
-                rows.append({"mode": mode, "K": k, "series": s, "ours_mean": means[s],
-                             "ours_ci95": stat.ci95 if stat and stat.complete else None,
-                             "status": "" if stat is None else "ok" if stat.complete else "incomplete",
-                             "paper": published.total if published else None})
+                rows.append(
+                    {
+                        "mode": mode,
+                        "K": k,
+                        "series": s,
+                        "ours_mean": means[s],
+                        "ours_ci95": stat.ci95 if stat and stat.complete else None,
+                        "status": "" if stat is None else "ok" if stat.complete else "incomplete",
+                        "paper": published.total if published else None,
+                    }
+                )
             for s in baselines:
                 cell = at_k.get(s)
-                hicms = next((h for h, c in at_k.items() if c.algorithm == "hicms" and cell is not None
-                              and c.extras == cell.extras), None)
+                hicms = next(
+                    (
+                        h
+                        for h, c in at_k.items()
+                        if c.algorithm == "hicms" and cell is not None and c.extras == cell.extras
+                    ),
+                    None,
+                )
                 ours = means[hicms] / means[s] if hicms and means.get(hicms) and means.get(s) else None
                 p_h, p_b = paper.get(k, {}).get("hicms"), paper.get(k, {}).get(algorithm_of.get(s))
                 theirs = p_h.total / p_b.total if p_h and p_b else None
                 ratio_line += [_ratio(ours), _ratio(theirs)]
-                rows.append({"mode": mode, "K": k, "series": f"hicms/{s}", "ours_mean": ours,
-                             "ours_ci95": None, "status": "ok" if ours is not None else "", "paper": theirs})
+                rows.append(
+                    {
+                        "mode": mode,
+                        "K": k,
+                        "series": f"hicms/{s}",
+                        "ours_mean": ours,
+                        "ours_ci95": None,
+                        "status": "ok" if ours is not None else "",
+                        "paper": theirs,
+                    }
+                )
             body.append(line)
             ratio_body.append(ratio_line)
         title = titles.get(mode, str(mode))
         text.append(f"**{title}: total completed missions**\n\n" + markdown_table(head, body))
-        text.append(f"**{title}: ratio HICMS / baseline** (ours from the means over seeds)\n\n"
-                    + markdown_table(ratio_head, ratio_body))
+        text.append(
+            f"**{title}: ratio HICMS / baseline** (ours from the means over seeds)\n\n"
+            + markdown_table(ratio_head, ratio_body)
+        )
     missing = [a for a in PAPER_ALGORITHMS if a not in {c.algorithm for c in cells}]
     if missing:
         text.append(f"Not in these runs: {', '.join(missing)}.")
@@ -647,8 +743,15 @@ def gather_bounds(root: Path) -> list[Bound]:
             data = json.loads(path.read_text())
             overrides_file = path.parent / ".hydra" / "overrides.yaml"
             overrides = [str(o) for o in OmegaConf.load(overrides_file)] if overrides_file.is_file() else []
-            bounds.append(Bound(str(data["scenario"]), str(data["mode"]), int(data["seed"]),
-                                float(data["bound_completed"]), problem_of(overrides)))
+            bounds.append(
+                Bound(
+                    str(data["scenario"]),
+                    str(data["mode"]),
+                    int(data["seed"]),
+                    float(data["bound_completed"]),
+                    problem_of(overrides),
+                )
+            )
         except (json.JSONDecodeError, KeyError, TypeError, ValueError):
             continue
     return bounds
@@ -689,14 +792,29 @@ def bound_table(exp: Experiment, bounds: list[Bound]) -> tuple[str, list[dict[st
             mean, ci = mean_ci95(values)
             mark = "*" if (key, s) in approx else ""
             line.append(f"{mean:.1f} %{mark}" + (f" ± {ci:.1f}" if ci is not None else ""))
-            rows.append({"experiment": exp.name, "scenario": key[0], "mode": key[1], "problem": key[2],
-                         "series": s, "percent_of_bound": mean, "ci95": ci,
-                         "matched_draws": (key, s) not in approx})
+            rows.append(
+                {
+                    "experiment": exp.name,
+                    "scenario": key[0],
+                    "mode": key[1],
+                    "problem": key[2],
+                    "series": s,
+                    "percent_of_bound": mean,
+                    "ci95": ci,
+                    "matched_draws": (key, s) not in approx,
+                }
+            )
         body.append(line)
-    note = ("\n\n\\* no bound for these evaluation draws: against the mean bound of other draws of the same "
-            "problem" if approx else "")
-    return ("**Completed missions as % of the LP upper bound** (python -m hicms.bound; mean ± 95 % CI over "
-            "seeds)\n\n" + markdown_table(head, body) + note), rows
+    note = (
+        "\n\n\\* no bound for these evaluation draws: against the mean bound of other draws of the same "
+        "problem"
+        if approx
+        else ""
+    )
+    return (
+        "**Completed missions as % of the LP upper bound** (python -m hicms.bound; mean ± 95 % CI over "
+        "seeds)\n\n" + markdown_table(head, body) + note
+    ), rows
 
 
 # ---------------------------------------------------------------------------------------------------- report
@@ -717,19 +835,27 @@ def _code_line(cells: list[Cell]) -> str:
     for cell in cells:
         for job in cell.runs.values():
             counts[(job.result or {}).get("code") or "not recorded"] += 1
-    return "Code of the runs: " + ", ".join(f"`{code}` ({n} jobs)" for code, n in sorted(counts.items())) + ".\n"
+    return (
+        "Code of the runs: " + ", ".join(f"`{code}` ({n} jobs)" for code, n in sorted(counts.items())) + ".\n"
+    )
 
 
 def _incomplete_section(experiments: list[Experiment]) -> tuple[list[str], list[str]]:
     """The report's lines on unfinished runs, and the problems (named jobs and cells) for ``--check``."""
     jobs_left = [f"{e.name}: {j.text()}" for e in experiments for j in e.unfinished]
-    cells_left = [f"{e.name}: {c.describe()}: " + "; ".join(c.problems)
-                  for e in experiments for c in e.cells if c.problems]
+    cells_left = [
+        f"{e.name}: {c.describe()}: " + "; ".join(c.problems)
+        for e in experiments
+        for c in e.cells
+        if c.problems
+    ]
     superseded = [f"{e.name}: {j.text()}" for e in experiments for j in e.superseded]
     lines = []
     if jobs_left or cells_left:
-        lines.append("## Incomplete runs\n\nThe cells below miss seeds; they show as incomplete and are left "
-                     "out of the plots, never averaged over the seeds that are there.\n")
+        lines.append(
+            "## Incomplete runs\n\nThe cells below miss seeds; they show as incomplete and are left "
+            "out of the plots, never averaged over the seeds that are there.\n"
+        )
         if jobs_left:
             lines += ["Jobs that did not finish:\n", *[f"- {p}" for p in jobs_left], ""]
         if cells_left:
@@ -737,8 +863,11 @@ def _incomplete_section(experiments: list[Experiment]) -> tuple[list[str], list[
     else:
         lines.append("Every planned job finished with status ok.\n")
     if superseded:
-        lines += ["Earlier runs that a later ok run of the same point replaces:\n",
-                  *[f"- {p}" for p in superseded], ""]
+        lines += [
+            "Earlier runs that a later ok run of the same point replaces:\n",
+            *[f"- {p}" for p in superseded],
+            "",
+        ]
     return lines, jobs_left + cells_left
 
 
@@ -756,8 +885,10 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
     out.mkdir(parents=True, exist_ok=True)
     experiments = build_experiments(gather(root))
     bounds = gather_bounds(root)
-    lines = [f"# hicms experiment report\n\nRuns: `{root}` ({len(experiments)} experiments); report written "
-             f"by the code at commit {code_commit() or 'unknown'}; each experiment names the code of its runs.\n"]
+    lines = [
+        f"# hicms experiment report\n\nRuns: `{root}` ({len(experiments)} experiments); report written "
+        f"by the code at commit {code_commit() or 'unknown'}; each experiment names the code of its runs.\n"
+    ]
     incomplete, problems = _incomplete_section(experiments)
     lines += incomplete
     files: dict[str, list[str]] = defaultdict(list)
@@ -775,8 +906,9 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
                 continue
             stem = f"{exp.name}_{plot_name}" if plot_name else exp.name
             title = spec.get("title") or exp.name
-            plot_experiment(exp, chosen, out / f"{stem}.png",
-                            f"{title} ({plot_name})" if plot_name else title)
+            plot_experiment(
+                exp, chosen, out / f"{stem}.png", f"{title} ({plot_name})" if plot_name else title
+            )
             files["png"].append(f"{stem}.png")
             lines.append(f"![{stem}]({stem}.png)\n")
         tables = [(exp.name, experiment_tables(exp, cells))]
@@ -787,18 +919,27 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
             if not table:
                 continue
             if stem == "scalability_vs_paper":
-                lines.append("### Beside the paper's table\n\nOur stations, orbits and geometry differ from "
-                             "the paper's (MODEL.md section 14): the orderings and ratios are what should "
-                             "reproduce.\n")
+                lines.append(
+                    "### Beside the paper's table\n\nOur stations, orbits and geometry differ from "
+                    "the paper's (MODEL.md section 14): the orderings and ratios are what should "
+                    "reproduce.\n"
+                )
             lines.append(table + "\n")
             write_csv(rows, out / f"{stem}.csv")
             files["csv"].append(f"{stem}.csv")
     if not bounds:
-        lines.append("No bound.json under the runs folder: run `python -m hicms.bound` there for the "
-                     "percentage of the upper bound (docs/experiments.md).\n")
+        lines.append(
+            "No bound.json under the runs folder: run `python -m hicms.bound` there for the "
+            "percentage of the upper bound (docs/experiments.md).\n"
+        )
     (out / "report.md").write_text("\n".join(lines))
-    return {"out": str(out), "report": str(out / "report.md"), "files": dict(files),
-            "problems": problems, "experiments": [e.name for e in experiments]}
+    return {
+        "out": str(out),
+        "report": str(out / "report.md"),
+        "files": dict(files),
+        "problems": problems,
+        "experiments": [e.name for e in experiments],
+    }
 
 
 def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
@@ -809,8 +950,11 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     its result (``hicms.experiment.run_point``). Returns the number of files copied."""
     root = _runs_root(runs_dir)
     files = find_files(root, RESULT_FILE, "multirun.yaml", "overrides.yaml", "config.yaml")
-    chosen = files[RESULT_FILE] + files["multirun.yaml"] + [p for name in ("overrides.yaml", "config.yaml")
-                                                            for p in files[name] if p.parent.name == ".hydra"]
+    chosen = (
+        files[RESULT_FILE]
+        + files["multirun.yaml"]
+        + [p for name in ("overrides.yaml", "config.yaml") for p in files[name] if p.parent.name == ".hydra"]
+    )
     for path in chosen:
         target = Path(dest) / path.relative_to(root)
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -822,8 +966,12 @@ def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) 
     """A markdown table of what a sweep with ``train.reuse_from=RUNS_DIR`` would still run, per experiment and
     algorithm: what is left of ``make reproduce`` against an archive."""
     root = _runs_root(runs_dir)
-    lines = [f"Jobs without a finished result under {runs_dir} (overrides: {' '.join(overrides) or 'none'}):", "",
-             "| experiment | jobs | finished | to run | to run, by algorithm |", "|---|---|---|---|---|"]
+    lines = [
+        f"Jobs without a finished result under {runs_dir} (overrides: {' '.join(overrides) or 'none'}):",
+        "",
+        "| experiment | jobs | finished | to run | to run, by algorithm |",
+        "|---|---|---|---|---|",
+    ]
     total = left = 0
     for name, (count, missing) in pending_jobs(root, names, overrides).items():
         algorithms: dict[str, int] = defaultdict(int)
@@ -838,18 +986,34 @@ def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hicms.report", description=__doc__.split("\n\n")[0])
-    parser.add_argument("runs_dir", metavar="RUNS_DIR",
-                        help="folder with the sweep folders of python -m hicms.experiment")
+    parser.add_argument(
+        "runs_dir", metavar="RUNS_DIR", help="folder with the sweep folders of python -m hicms.experiment"
+    )
     parser.add_argument("--out", default=None, help="report folder (default RUNS_DIR/report)")
-    parser.add_argument("--check", action="store_true",
-                        help="exit with status 1 when a run failed or is missing")
-    parser.add_argument("--archive", metavar="DEST", default=None,
-                        help="instead of a report, copy the runs' result files into DEST (to commit)")
-    parser.add_argument("--pending", nargs="*", metavar="EXPERIMENT", default=None,
-                        help="instead of a report, count the jobs of these experiments' sweeps (default: all, "
-                             "each with every --override) that have no finished result under RUNS_DIR")
-    parser.add_argument("--override", action="append", default=[], metavar="KEY=VALUE",
-                        help="a Hydra override of every sweep, for --pending (make reproduce: eval.episodes=5)")
+    parser.add_argument(
+        "--check", action="store_true", help="exit with status 1 when a run failed or is missing"
+    )
+    parser.add_argument(
+        "--archive",
+        metavar="DEST",
+        default=None,
+        help="instead of a report, copy the runs' result files into DEST (to commit)",
+    )
+    parser.add_argument(
+        "--pending",
+        nargs="*",
+        metavar="EXPERIMENT",
+        default=None,
+        help="instead of a report, count the jobs of these experiments' sweeps (default: all, "
+        "each with every --override) that have no finished result under RUNS_DIR",
+    )
+    parser.add_argument(
+        "--override",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a Hydra override of every sweep, for --pending (make reproduce: eval.episodes=5)",
+    )
     args = parser.parse_args(argv)
     if args.pending is not None:
         try:

@@ -25,9 +25,18 @@ BASELINES_LEARNED = ("idms", "icms")
 
 def with_algorithm(cfg: DictConfig, name: str, extra: list[str]) -> DictConfig:
     """The same run configuration with another algorithm group selected."""
-    return compose([f"algorithm={name}", f"scenario={cfg.scenario.name}", f"mode={cfg.mode.name}",
-                    f"seed={cfg.seed}", f"eval.episodes={cfg.eval.episodes}", f"eval.seed={cfg.eval.seed}",
-                    f"device={cfg.device}", *extra])
+    return compose(
+        [
+            f"algorithm={name}",
+            f"scenario={cfg.scenario.name}",
+            f"mode={cfg.mode.name}",
+            f"seed={cfg.seed}",
+            f"eval.episodes={cfg.eval.episodes}",
+            f"eval.seed={cfg.eval.seed}",
+            f"device={cfg.device}",
+            *extra,
+        ]
+    )
 
 
 def main_job(cfg: DictConfig, out_root: Path, extra: list[str]) -> tuple[list[dict], dict]:
@@ -50,13 +59,17 @@ def main_job(cfg: DictConfig, out_root: Path, extra: list[str]) -> tuple[list[di
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| algorithm | completed (mean +- 95% CI) | common | burst | MCR | expired | dropped |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| algorithm | completed (mean +- 95% CI) | common | burst | MCR | expired | dropped |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         m, ci = r["mean"], r["ci95"]
         half = f" +- {ci['completed']:.0f}" if ci["completed"] is not None else ""
-        lines.append(f"| {r['algorithm']} | {m['completed']:.0f}{half} | {m['completed_common']:.0f} | "
-                     f"{m['completed_burst']:.0f} | {m['mcr']:.4f} | {m['expired']:.0f} | {m['dropped']:.0f} |")
+        lines.append(
+            f"| {r['algorithm']} | {m['completed']:.0f}{half} | {m['completed_common']:.0f} | "
+            f"{m['completed_burst']:.0f} | {m['mcr']:.4f} | {m['expired']:.0f} | {m['dropped']:.0f} |"
+        )
     return "\n".join(lines)
 
 
@@ -81,13 +94,16 @@ def plot_training(history: list[dict], path: Path) -> None:
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
-    extra = [o for o in HydraConfig.get().overrides.task if not o.startswith(("algorithm=", "train.out_dir="))]
+    extra = [
+        o for o in HydraConfig.get().overrides.task if not o.startswith(("algorithm=", "train.out_dir="))
+    ]
     out_root = Path(hydra.utils.to_absolute_path("outputs/main"))
     rows, summary = main_job(cfg, out_root, extra)
     text = table(rows)
     (out_root / "summary.md").write_text(
         f"# make run: {cfg.scenario.name}, mode {cfg.mode.name}, seed {cfg.seed}, "
-        f"{cfg.eval.episodes} evaluation episodes\n\n{text}\n")
+        f"{cfg.eval.episodes} evaluation episodes\n\n{text}\n"
+    )
     write_json(rows, out_root / "summary.json")
     plot = out_root / "hicms_training_mcr.png"
     if summary["history"]:

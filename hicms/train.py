@@ -43,8 +43,10 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
     apply_runtime(cfg)
     name = check_algorithm(cfg)
     if name not in LEARNED:
-        raise ConfigError(f"algorithm={name} is rule-based: there is nothing to train; evaluate it with "
-                          f"python -m hicms.evaluate algorithm={name}")
+        raise ConfigError(
+            f"algorithm={name} is rule-based: there is nothing to train; evaluate it with "
+            f"python -m hicms.evaluate algorithm={name}"
+        )
     run_dir = resolve_run_dir(cfg)
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(int(cfg.seed))
@@ -79,8 +81,12 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
     if remaining > 0:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)
-            collector = Collector(env, agent.policy, frames_per_batch=minibatch * n_envs,
-                                  total_frames=remaining * slots * n_envs)
+            collector = Collector(
+                env,
+                agent.policy,
+                frames_per_batch=minibatch * n_envs,
+                total_frames=remaining * slots * n_envs,
+            )
         bar = _progress(cfg, rounds_total * n_envs, rounds_done * n_envs)
         for batch in collector:
             logs = learner.update(batch)
@@ -89,8 +95,14 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
             for b, t in torch.nonzero(done).tolist():
                 final = batch["next", "metrics"][b, t]
                 episode = len(history)
-                history.append({"episode": episode, "mcr": float(final["mcr"]),
-                                "completed": int(final["completed"]), "generated": int(final["generated"])})
+                history.append(
+                    {
+                        "episode": episode,
+                        "mcr": float(final["mcr"]),
+                        "completed": int(final["completed"]),
+                        "generated": int(final["generated"]),
+                    }
+                )
                 for key in ("mcr", "completed", "generated"):
                     logger.log_scalar(f"train/episode/{key}", history[-1][key], step=episode)
                 if bar is not None:
@@ -101,13 +113,22 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
             if bool(done[:, -1].all()):
                 rounds_done += 1
                 if rounds_done % int(cfg.train.checkpoint_every) == 0 or rounds_done == rounds_total:
-                    save_checkpoint({
-                        "meta": meta, "model": learner.state_dict(), "optimizer": learner.optimizer_state(),
-                        "torch_rng": torch.get_rng_state(), "env_seeds": env.episode_seeds,
-                        "progress": {"rounds": rounds_done, "updates": updates,
-                                     "train_s": trained_s + time.perf_counter() - started},
-                        "history": history,
-                    }, ckpt_path)
+                    save_checkpoint(
+                        {
+                            "meta": meta,
+                            "model": learner.state_dict(),
+                            "optimizer": learner.optimizer_state(),
+                            "torch_rng": torch.get_rng_state(),
+                            "env_seeds": env.episode_seeds,
+                            "progress": {
+                                "rounds": rounds_done,
+                                "updates": updates,
+                                "train_s": trained_s + time.perf_counter() - started,
+                            },
+                            "history": history,
+                        },
+                        ckpt_path,
+                    )
         collector.shutdown()
         if bar is not None:
             bar.close()
@@ -115,8 +136,14 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
     result = evaluate(cfg, policy=agent.policy, plan=plan, out=cfg.eval.get("out") or run_dir / "eval.json")
     logger.log_scalar("eval/mcr", result["mean"]["mcr"], step=len(history))
     logger.log_scalar("eval/completed", result["mean"]["completed"], step=len(history))
-    summary = {"run_dir": str(run_dir), "episodes": len(history), "updates": updates, "train_s": train_s,
-               "history": history, "eval": result}
+    summary = {
+        "run_dir": str(run_dir),
+        "episodes": len(history),
+        "updates": updates,
+        "train_s": train_s,
+        "history": history,
+        "eval": result,
+    }
     write_json({k: v for k, v in summary.items() if k != "eval"}, run_dir / "train_summary.json")
     if hasattr(logger, "experiment") and hasattr(logger.experiment, "finish"):
         logger.experiment.finish()
@@ -135,8 +162,10 @@ def _progress(cfg: Any, total: int, done: int):
 def main(cfg: DictConfig) -> None:
     summary = train(cfg)
     ev = summary["eval"]["mean"]
-    print(f"trained {summary['episodes']} episodes in {summary['train_s']:.0f} s; evaluation: completed "
-          f"{ev['completed']:.1f}, MCR {ev['mcr']:.4f}; run folder {summary['run_dir']}")
+    print(
+        f"trained {summary['episodes']} episodes in {summary['train_s']:.0f} s; evaluation: completed "
+        f"{ev['completed']:.1f}, MCR {ev['mcr']:.4f}; run folder {summary['run_dir']}"
+    )
 
 
 if __name__ == "__main__":

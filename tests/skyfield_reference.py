@@ -29,12 +29,19 @@ def timescale():
 
 def skyfield_times(ts, epoch: datetime, seconds: np.ndarray):
     """skyfield Time array at ``seconds`` after the UTC ``epoch``."""
-    return ts.utc(epoch.year, epoch.month, epoch.day, epoch.hour, epoch.minute,
-                  epoch.second + epoch.microsecond * 1e-6 + np.asarray(seconds, dtype=np.float64))
+    return ts.utc(
+        epoch.year,
+        epoch.month,
+        epoch.day,
+        epoch.hour,
+        epoch.minute,
+        epoch.second + epoch.microsecond * 1e-6 + np.asarray(seconds, dtype=np.float64),
+    )
 
 
-def kozai_mean_motion(brouwer_rad_min: np.ndarray, inclination_deg: np.ndarray, eccentricity: np.ndarray
-                      ) -> np.ndarray:
+def kozai_mean_motion(
+    brouwer_rad_min: np.ndarray, inclination_deg: np.ndarray, eccentricity: np.ndarray
+) -> np.ndarray:
     """The Kozai mean motion (rad/min) that sgp4init's ``initl`` turns into the given Brouwer mean motion."""
     cos2 = np.cos(np.radians(inclination_deg)) ** 2
     beta2 = 1.0 - eccentricity**2
@@ -57,8 +64,21 @@ def satrecs_from_elements(elements: np.ndarray, epoch: datetime) -> list[Satrec]
     out = []
     for k, (_, ecc, inc, raan, argp, mean_anomaly) in enumerate(el):
         sat = Satrec()
-        sat.sgp4init(WGS72, "i", k + 1, epoch_days, 0.0, 0.0, 0.0, ecc, math.radians(argp), math.radians(inc),
-                     math.radians(mean_anomaly), kozai[k], math.radians(raan))
+        sat.sgp4init(
+            WGS72,
+            "i",
+            k + 1,
+            epoch_days,
+            0.0,
+            0.0,
+            0.0,
+            ecc,
+            math.radians(argp),
+            math.radians(inc),
+            math.radians(mean_anomaly),
+            kozai[k],
+            math.radians(raan),
+        )
         out.append(sat)
     return out
 

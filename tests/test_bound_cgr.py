@@ -64,8 +64,12 @@ def hand_case(name: str):
     if name == "storage":
         # satellite 1 stores 1 Gbit: it holds one mission at each slot start, so it downlinks one in slots
         # 1 and 2: 2
-        return (tiny_plan(4, visible=sat1_sees_1_2, sgl_rate_mbps=20.0, **over_isl), five_at_zero(),
-                {"ncs_storage_gbit": 1.0}, 2)
+        return (
+            tiny_plan(4, visible=sat1_sees_1_2, sgl_rate_mbps=20.0, **over_isl),
+            five_at_zero(),
+            {"ncs_storage_gbit": 1.0},
+            2,
+        )
     if name == "energy":
         # satellite 1: E_max 4 kJ, eta 0.5 (E_min 2 kJ), full again at slot 1 (harvest 2 kJ): headroom
         # 4000 - 500 - 2000 = 1500 J, a downlink at 40 Mbps costs 500 J a mission: 3 of the five
@@ -131,9 +135,16 @@ def test_cgr_completes_along_the_only_route_and_matches_the_optimum():
 
 
 # ----------------------------------------------------------------------------------------- random scenarios
-SMALL = ["scenario=k2", "time.n_slots=6", "scenario.domains.D1.missions.common_total=25",
-         "scenario.domains.D2.missions.common_total=10", "resources.ncs_storage_gbit=3",
-         "resources.cs_storage_gbit=4", "resources.ncs_battery_kj=4", "resources.cs_battery_kj=6"]
+SMALL = [
+    "scenario=k2",
+    "time.n_slots=6",
+    "scenario.domains.D1.missions.common_total=25",
+    "scenario.domains.D2.missions.common_total=10",
+    "resources.ncs_storage_gbit=3",
+    "resources.cs_storage_gbit=4",
+    "resources.ncs_battery_kj=4",
+    "resources.cs_battery_kj=6",
+]
 
 
 @pytest.fixture(scope="module")
@@ -174,13 +185,21 @@ def test_certificate_holds_for_any_duals(small_plan):
     env = env_from_config(compose(SMALL), plan=small_plan, batch_size=1, seed=0)
     env.reset(seed=0)
     tables = env.tables
-    groups = group_missions(episode_missions(env.missions, 0, tables.n_slots), env.classes,
-                            window_slots(env.classes, 0.0), tables.n_slots, tables.feasible.shape[1])
+    groups = group_missions(
+        episode_missions(env.missions, 0, tables.n_slots),
+        env.classes,
+        window_slots(env.classes, 0.0),
+        tables.n_slots,
+        tables.feasible.shape[1],
+    )
     program, _ = arc_program(tables, groups, initial_battery_j(env))
     optimum = episode_bound(env, ARCS)["objective"]
     rng = np.random.default_rng(0)
-    for y in (np.zeros(program.matrix.shape[0]), rng.random(program.matrix.shape[0]),
-              rng.normal(size=program.matrix.shape[0])):
+    for y in (
+        np.zeros(program.matrix.shape[0]),
+        rng.random(program.matrix.shape[0]),
+        rng.normal(size=program.matrix.shape[0]),
+    ):
         assert certified_bound(program, y) >= optimum - 1e-6
 
 
@@ -196,8 +215,11 @@ def test_cgr_never_takes_a_masked_action_and_conserves_missions():
     assert (m["completed"][:, -1] > 0.9 * m["generated"][:, -1]).all()  # the plan leaves room: CGR uses it
     ncms = env_from_config(compose(["scenario=k2", "algorithm=ncms"]), plan=env.plan, batch_size=2, seed=3)
     with torch.no_grad():
-        ref = ncms.rollout(ncms.plan.n_slots, build_agent(compose(["algorithm=ncms"]), ncms).policy,
-                           break_when_any_done=False)
+        ref = ncms.rollout(
+            ncms.plan.n_slots,
+            build_agent(compose(["algorithm=ncms"]), ncms).policy,
+            break_when_any_done=False,
+        )
     assert (m["completed"][:, -1] > ref["next", "metrics", "completed"][:, -1]).all()
 
 
@@ -219,8 +241,16 @@ def test_bad_bound_options_name_the_key():
 
 def test_command_line_writes_the_bound(tmp_path):
     out = tmp_path / "bound.json"
-    cmd = [sys.executable, "-m", "hicms.bound", *SMALL, "seed=0", f"bound.out={out}", "bound.ilp=true",
-           f"hydra.run.dir={tmp_path}"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "hicms.bound",
+        *SMALL,
+        "seed=0",
+        f"bound.out={out}",
+        "bound.ilp=true",
+        f"hydra.run.dir={tmp_path}",
+    ]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     result = json.loads(out.read_text())
     for key in ("scenario", "mode", "seed", "generated", "bound_completed", "solve_s", "status"):

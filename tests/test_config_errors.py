@@ -20,31 +20,56 @@ def plan_error(overrides: list[str]) -> str:
     return str(info.value)
 
 
-@pytest.mark.parametrize(("overrides", "message"), [
-    ([f"{D1}.altitude_km=-5"], f"{D1}.altitude_km=-5.0: must be > 0"),
-    ([f"{D1}.altitude_km=0"], f"{D1}.altitude_km=0.0: must be > 0"),
-    ([f"{D1}.planes=0"], f"{D1}.planes=0: must be a positive count"),
-    ([f"{D1}.sats_per_plane=-2"], f"{D1}.sats_per_plane=-2: must be a positive count"),
-    (["scenario.domains.D2.constellation.inclination_deg=190"],
-     "scenario.domains.D2.constellation.inclination_deg=190.0: must lie in [0, 180]"),
-    (["scenario.domains.D2.constellation.inclination_deg=-0.5"],
-     "scenario.domains.D2.constellation.inclination_deg=-0.5: must lie in [0, 180]"),
-    ([f"{D1}.altitude_km=50"], f"{D1}.altitude_km: perigee altitude 50.0 km is not above geometry.los_margin_km=80.0"),
-    ([f"{D1}.altitude_km=500", "geometry.los_margin_km=600"],
-     f"{D1}.altitude_km: perigee altitude 500.0 km is not above geometry.los_margin_km=600.0"),
-    (["scenario=k4_gps_tle", "scenario.domains.D4.constellation.planes=5"],
-     "scenario.domains.D4.constellation.tle_file='tle/gps.tle': holds 24 satellites but planes x "
-     "sats_per_plane = 5 x 4 = 20"),
-    (["scenario.auxiliary_pairs=[[D1,D9]]"],
-     "scenario.auxiliary_pairs=['D1', 'D9']: unknown domain name 'D9'"),
-    ([f"+{D1}.altitude=700"], f"{D1}.altitude: unknown key"),
-    (["ground.stations_file=null", "+ground.stations=[{name:Nowhere,latitude_deg:95.0,longitude_deg:0.0}]"],
-     "ground.stations[0].latitude_deg=95.0: must lie in [-90, 90]"),
-    (["~scenario.domains.D2", "~scenario.domains.D3"],
-     "scenario.domains=['D1']: a cross-domain scenario needs at least two domains"),
-    (["scenario=k4", "scenario.auxiliary_pairs=[[D1,D2],[D1,D3],[D1,D4]]"],
-     "scenario.auxiliary_pairs: domain 'D1' has 3 auxiliary domains"),
-])
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ([f"{D1}.altitude_km=-5"], f"{D1}.altitude_km=-5.0: must be > 0"),
+        ([f"{D1}.altitude_km=0"], f"{D1}.altitude_km=0.0: must be > 0"),
+        ([f"{D1}.planes=0"], f"{D1}.planes=0: must be a positive count"),
+        ([f"{D1}.sats_per_plane=-2"], f"{D1}.sats_per_plane=-2: must be a positive count"),
+        (
+            ["scenario.domains.D2.constellation.inclination_deg=190"],
+            "scenario.domains.D2.constellation.inclination_deg=190.0: must lie in [0, 180]",
+        ),
+        (
+            ["scenario.domains.D2.constellation.inclination_deg=-0.5"],
+            "scenario.domains.D2.constellation.inclination_deg=-0.5: must lie in [0, 180]",
+        ),
+        (
+            [f"{D1}.altitude_km=50"],
+            f"{D1}.altitude_km: perigee altitude 50.0 km is not above geometry.los_margin_km=80.0",
+        ),
+        (
+            [f"{D1}.altitude_km=500", "geometry.los_margin_km=600"],
+            f"{D1}.altitude_km: perigee altitude 500.0 km is not above geometry.los_margin_km=600.0",
+        ),
+        (
+            ["scenario=k4_gps_tle", "scenario.domains.D4.constellation.planes=5"],
+            "scenario.domains.D4.constellation.tle_file='tle/gps.tle': holds 24 satellites but planes x "
+            "sats_per_plane = 5 x 4 = 20",
+        ),
+        (
+            ["scenario.auxiliary_pairs=[[D1,D9]]"],
+            "scenario.auxiliary_pairs=['D1', 'D9']: unknown domain name 'D9'",
+        ),
+        ([f"+{D1}.altitude=700"], f"{D1}.altitude: unknown key"),
+        (
+            [
+                "ground.stations_file=null",
+                "+ground.stations=[{name:Nowhere,latitude_deg:95.0,longitude_deg:0.0}]",
+            ],
+            "ground.stations[0].latitude_deg=95.0: must lie in [-90, 90]",
+        ),
+        (
+            ["~scenario.domains.D2", "~scenario.domains.D3"],
+            "scenario.domains=['D1']: a cross-domain scenario needs at least two domains",
+        ),
+        (
+            ["scenario=k4", "scenario.auxiliary_pairs=[[D1,D2],[D1,D3],[D1,D4]]"],
+            "scenario.auxiliary_pairs: domain 'D1' has 3 auxiliary domains",
+        ),
+    ],
+)
 def test_bad_input_names_the_key_and_value(overrides, message):
     assert message in plan_error(overrides)
 

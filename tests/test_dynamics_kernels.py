@@ -11,9 +11,18 @@ from hicms.env.dynamics import UNITS, Cost, at_entries, in_order_within, queues_
 
 
 @pytest.mark.parametrize("size", [0, 1, 2, 7, 1000])
-@pytest.mark.parametrize(("bound_bits", "dtype"), [(12, torch.long), (12, torch.int32), (30, torch.int32),
-                                                   (40, torch.long), (53, torch.long), (54, torch.long),
-                                                   (62, torch.long)])
+@pytest.mark.parametrize(
+    ("bound_bits", "dtype"),
+    [
+        (12, torch.long),
+        (12, torch.int32),
+        (30, torch.int32),
+        (40, torch.long),
+        (53, torch.long),
+        (54, torch.long),
+        (62, torch.long),
+    ],
+)
 def test_sort_order_is_the_ascending_permutation(size, bound_bits, dtype):
     """1000 keys take 10 position bits: a 53-bit bound packs into exactly 63 bits (numpy), 54 does not."""
     gen = torch.Generator().manual_seed(size + bound_bits)
@@ -50,7 +59,10 @@ def reference_admission(part, group, key, costs, limit, n_sats):
             used = [0] * len(costs)
             for w in entries:
                 units = [round(float(c[b, w]) * UNITS) for c in costs]
-                if any(u + s > int(float(lim[b, g]) * UNITS) for u, s, lim in zip(units, used, limit, strict=True)):
+                if any(
+                    u + s > int(float(lim[b, g]) * UNITS)
+                    for u, s, lim in zip(units, used, limit, strict=True)
+                ):
                     break
                 used = [u + s for u, s in zip(units, used, strict=True)]
                 fits[b, w] = True
@@ -74,15 +86,21 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed, key_bits):
     group = torch.where(part, torch.randint(0, n_sats, (batch, width), generator=gen), n_sats)
     key = torch.stack([torch.randperm(width, generator=gen) for _ in range(batch)])
     key_span = width if key_bits is None else 2**key_bits
-    if key_bits is not None:  # ranks spread over the whole bound, its largest value taken: the high bits count
+    if (
+        key_bits is not None
+    ):  # ranks spread over the whole bound, its largest value taken: the high bits count
         key = key * (key_span // width)
         key[key == key.max(1, keepdim=True).values] = key_span - 1
     volume = torch.randint(1, 4, (batch, width), generator=gen).double() * 0.5
     rate = torch.rand(batch, n_sats + 1, generator=gen).double() + 0.5
     sender = torch.randint(0, n_sats, (batch, width), generator=gen)
     energy = volume * rate.gather(1, sender)
-    totals = [torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(part, c, 0.0))
-              [:, :n_sats] for c in (volume, energy)]
+    totals = [
+        torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(part, c, 0.0))[
+            :, :n_sats
+        ]
+        for c in (volume, energy)
+    ]
     # budgets around the groups' totals: some groups fit whole, some stop part way
     limit = [t * torch.rand(batch, n_sats, generator=gen).double() * 1.4 for t in totals]
     # and one tight group whose volume budget is exactly its first two missions in serving order
@@ -91,18 +109,33 @@ def test_in_order_within_matches_the_entry_by_entry_reference(seed, key_bits):
     exact = float(volume[0, members[0]] + volume[0, members[1]])
     limit[0][0, g], limit[1][0, g] = exact, 1e9
     assert len(members) >= 3 and float(totals[0][0, g]) > exact  # tight: through the integer running sums
-    costs = [Cost(narrowed(volume), units=narrowed((volume * UNITS).round().long())),
-             Cost(narrowed(volume), table=rate, index=narrowed(sender))]
-    fits, sums = in_order_within(narrowed(part), narrowed(group), narrowed(key), costs, limit, totals, n_sats,
-                                 key_span, unfit_by=narrowed(sender))
+    costs = [
+        Cost(narrowed(volume), units=narrowed((volume * UNITS).round().long())),
+        Cost(narrowed(volume), table=rate, index=narrowed(sender)),
+    ]
+    fits, sums = in_order_within(
+        narrowed(part),
+        narrowed(group),
+        narrowed(key),
+        costs,
+        limit,
+        totals,
+        n_sats,
+        key_span,
+        unfit_by=narrowed(sender),
+    )
     expected = reference_admission(part, group, key, [volume, energy], limit, n_sats)
     assert torch.equal(fits, expected)
     assert fits[0, members].tolist()[:3] == [True, True, False]
     for value, total in zip((volume, energy), sums[:2], strict=True):
-        fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, group, torch.where(fits, value, 0.0))
+        fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(
+            1, group, torch.where(fits, value, 0.0)
+        )
         torch.testing.assert_close(total, fitted[:, :n_sats], rtol=0, atol=1e-9)
     # the volume of the participants that did not fit, by sender
-    unfit = torch.zeros(batch, n_sats, dtype=torch.float64).scatter_add_(1, sender, torch.where(part & ~fits, volume, 0.0))
+    unfit = torch.zeros(batch, n_sats, dtype=torch.float64).scatter_add_(
+        1, sender, torch.where(part & ~fits, volume, 0.0)
+    )
     torch.testing.assert_close(sums[2], unfit, rtol=0, atol=1e-9)
 
 
@@ -137,7 +170,9 @@ def test_queues_within_matches_the_entry_by_entry_reference(seed, row_sort_share
     volume = torch.randint(1, 4, (batch, width), generator=gen).double() * 0.5
     holder, key, counts, totals, active = random_queues(gen, batch, width, n_sats, volume)
     key_span = width if key_bits is None else 2**key_bits
-    if key_bits is not None:  # ranks spread over the whole bound, its largest value taken: the high bits count
+    if (
+        key_bits is not None
+    ):  # ranks spread over the whole bound, its largest value taken: the high bits count
         key = key * (key_span // width)
         key[key == key.max(1, keepdim=True).values] = key_span - 1
     limit = totals * torch.rand(batch, n_sats, generator=gen).double() * 1.4
@@ -153,7 +188,9 @@ def test_queues_within_matches_the_entry_by_entry_reference(seed, row_sort_share
     expected = reference_admission(part, holder, key, [volume], [limit], n_sats)
     assert torch.equal(sent, expected)
     assert sent[0, members].tolist()[:3] == [True, True, False]
-    fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(1, holder, torch.where(sent, volume, 0.0))
+    fitted = torch.zeros(batch, n_sats + 1, dtype=torch.float64).scatter_add_(
+        1, holder, torch.where(sent, volume, 0.0)
+    )
     torch.testing.assert_close(sent_volume, fitted[:, :n_sats], rtol=0, atol=1e-9)
 
 
@@ -182,6 +219,11 @@ def test_both_sender_paths_agree_bit_for_bit(seed, monkeypatch):
 def test_cost_rejects_units_with_a_rate_table():
     value = torch.ones(1, 2, dtype=torch.float64)
     with pytest.raises(ValueError, match="units"):
-        Cost(value, units=torch.ones(1, 2, dtype=torch.long), table=torch.ones(1, 3), index=torch.zeros(1, 2).long())
+        Cost(
+            value,
+            units=torch.ones(1, 2, dtype=torch.long),
+            table=torch.ones(1, 3),
+            index=torch.zeros(1, 2).long(),
+        )
     with pytest.raises(ValueError, match="index"):
         Cost(value, table=torch.ones(1, 3))

@@ -149,8 +149,11 @@ def assert_resources_within_bounds(env: CmsEnv) -> None:
     # the per-satellite totals the step and collection maintain agree with a rescan of the buffer
     count = torch.zeros(env.batch_size[0], n + 1, dtype=torch.long).scatter_add_(1, holder, stored.long())
     deadlines = torch.zeros(env.batch_size[0], n + 1, dtype=torch.long).scatter_add_(
-        1, holder, torch.where(stored, state["deadline"], 0))
-    assert bool((holder[:, env.used_columns:] == n).all()), "a stored mission lies beyond the used-column bound"
+        1, holder, torch.where(stored, state["deadline"], 0)
+    )
+    assert bool((holder[:, env.used_columns :] == n).all()), (
+        "a stored mission lies beyond the used-column bound"
+    )
     # each stored mission carries its class's volume, in Gbit and in whole bits; a free entry (the scratch
     # column aside) carries a deadline no slot reaches
     class_volume = tables.class_volume.double()[state["cls"]]
@@ -332,7 +335,9 @@ def test_own_and_mean_tms_state_prepends_the_cs_own_state():
     """The variant's TMS state is the paper's with the CS's own state (its BMS entity 0) in front."""
     plan = short_plan("k3", 6)
     paper = make_env(["scenario=k3", "time.n_slots=6", "env.batch_size=2"], plan=plan)
-    own = make_env(["scenario=k3", "time.n_slots=6", "env.batch_size=2", "env.tms_state=own_and_mean"], plan=plan)
+    own = make_env(
+        ["scenario=k3", "time.n_slots=6", "env.batch_size=2", "env.tms_state=own_and_mean"], plan=plan
+    )
     check_env_specs(own, seed=1)
     td_paper, td_own = paper.reset(seed=4), own.reset(seed=4)
     for _ in range(3):
@@ -380,7 +385,9 @@ def test_partial_reset_leaves_the_other_entries_untouched():
     td.set("_reset", torch.tensor([[True], [False]]))
     td = reset_one.reset(td)
     assert reset_one.state["t"].tolist() == [0, 3]
-    assert int((reset_one.state["holder"][1] < free).sum()) == stored_before, "entry 1 collected its slot again"
+    assert int((reset_one.state["holder"][1] < free).sum()) == stored_before, (
+        "entry 1 collected its slot again"
+    )
     for slot in range(3, 8):
         assert_same_td(td[1:2].exclude("_reset"), ref[1:2], f"entry 1 at slot {slot}")
         td = reset_one.step(observation_policy(reset_one, td))["next"]
@@ -395,13 +402,21 @@ def test_a_partial_reset_that_grows_the_buffer_keeps_every_mission_accounted_for
     conservation law broken)."""
     env = env_for("k2", 8, "common", "flat", batch=2)
     n = env.plan.n_sats
-    few = {"created": torch.tensor([0, 1, 2]), "origin": torch.tensor([0, 1, 2]), "cls": torch.zeros(3, dtype=torch.long)}
+    few = {
+        "created": torch.tensor([0, 1, 2]),
+        "origin": torch.tensor([0, 1, 2]),
+        "cls": torch.zeros(3, dtype=torch.long),
+    }
     env.script_missions([few, few])
     td = env.reset()
     width = env.state["holder"].shape[1]
     for _ in range(2):
         td = env.step(observation_policy(env, td))["next"]
-    many = {"created": torch.arange(120) % 3, "origin": torch.arange(120) % n, "cls": torch.zeros(120, dtype=torch.long)}
+    many = {
+        "created": torch.arange(120) % 3,
+        "origin": torch.arange(120) % n,
+        "cls": torch.zeros(120, dtype=torch.long),
+    }
     env.script_missions([many, few])
     td.set("_reset", torch.tensor([[True], [False]]))
     td = env.reset(td)
@@ -599,8 +614,9 @@ def test_team_reward_is_the_delivered_volume_per_satellite_shared_by_all():
     """Direct-only (no relay, so nothing is rejected): the team reward summed over the episode is the
     delivered volume / (N x scale), the same for every agent."""
     plan = short_plan("k2", 12)
-    env = make_env(["scenario=k2", "time.n_slots=12", "algorithm=ncms", "env.batch_size=2", "env.reward=team"],
-                   plan=plan)
+    env = make_env(
+        ["scenario=k2", "time.n_slots=12", "algorithm=ncms", "env.batch_size=2", "env.reward=team"], plan=plan
+    )
     volume = {}  # Mode 1: common missions only, one volume per origin domain
     for c in env.classes:
         if not c.burst:

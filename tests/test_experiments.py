@@ -32,15 +32,24 @@ from hicms.report import make_report
 EXPERIMENTS = list(PAPER_EXPERIMENTS)
 REPO = Path(__file__).resolve().parent.parent
 # the smallest sweep point that still trains, evaluates and reports: 12 slots, one episode, K = 2
-TINY = ["time.n_slots=12", "train.episodes=1", "train.envs=1", "eval.episodes=1",
-        "++algorithm.minibatch_slots=6", "scenario=k2", "train.checkpoint_every=1"]
+TINY = [
+    "time.n_slots=12",
+    "train.episodes=1",
+    "train.envs=1",
+    "eval.episodes=1",
+    "++algorithm.minibatch_slots=6",
+    "scenario=k2",
+    "train.checkpoint_every=1",
+]
 # one or two points of each sweep, learned and rule-based algorithms
 POINTS = {
     "convergence": [["algorithm=hicms", "mode=burst"]],
     "sgl_rate": [["algorithm=idms", "sgl.fixed_rate_mbps=40"], ["algorithm=ncms", "sgl.fixed_rate_mbps=40"]],
     "battery": [["algorithm=ncms", "resources={ncs_battery_kj:50,cs_battery_kj:100}"]],
-    "burst_rate": [["algorithm=idms", "mode.burst.rate_per_sat_slot=0.2"],
-                   ["algorithm=bts", "mode.burst.rate_per_sat_slot=0.2"]],
+    "burst_rate": [
+        ["algorithm=idms", "mode.burst.rate_per_sat_slot=0.2"],
+        ["algorithm=bts", "mode.burst.rate_per_sat_slot=0.2"],
+    ],
     "burst_survival": [["algorithm=ncms", "mode.burst.survival_slots=4"]],
     "cm_count": [["algorithm=icms", "scenario.domains.D1.missions.common_total=5280"]],
     "scalability": [["algorithm=ncms", "mode=common"]],
@@ -54,8 +63,10 @@ def sweep_config(name: str):
         cfg = hydra_compose(config_name="config", overrides=[f"+experiment={name}"], return_hydra_config=True)
         parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
         params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()]
-        sweeps = {o.get_key_element(): list(o.sweep_string_iterator()) if o.is_sweep_override()
-                  else [o.value()] for o in parser.parse_overrides(params)}
+        sweeps = {
+            o.get_key_element(): list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.value()]
+            for o in parser.parse_overrides(params)
+        }
     GlobalHydra.instance().clear()
     return cfg, experiment.sweep_jobs(name), sweeps
 
@@ -83,8 +94,9 @@ def test_experiment_composes_and_its_sweep_parses(name):
             point = compose([f"+experiment={name}", f"{key}={value}"])
             experiment_config(point)
             setup, plan = env_setup(point), plan_config(point)
-            mission_classes(list(plan.scenario.domains.values()), plan.time.n_slots, setup.missions,
-                            setup.mode.burst)
+            mission_classes(
+                list(plan.scenario.domains.values()), plan.time.n_slots, setup.missions, setup.mode.burst
+            )
 
 
 def test_sweep_values_cover_the_paper_defaults():
@@ -103,8 +115,11 @@ def test_a_budget_is_reduced_by_override():
 
 
 def test_bad_experiment_section_names_the_key(tmp_path):
-    with pytest.raises(ConfigError, match=r"experiment\.name=None: not a sweep: choose an experiment with "
-                                          r"\+experiment=NAME"):
+    with pytest.raises(
+        ConfigError,
+        match=r"experiment\.name=None: not a sweep: choose an experiment with "
+        r"\+experiment=NAME",
+    ):
         experiment_config(compose())
     with pytest.raises(ConfigError, match=r"experiment\.metrics='per_domain\.D9\.completed'"):
         experiment_config(compose(["+experiment=cm_count", "experiment.metrics=[per_domain.D9.completed]"]))
@@ -113,8 +128,9 @@ def test_bad_experiment_section_names_the_key(tmp_path):
     with pytest.raises(ConfigError, match=r"experiment\.x='sgl.rate': no such config key"):
         experiment_config(compose(["+experiment=sgl_rate", "experiment.x=sgl.rate"]))
     with pytest.raises(ConfigError, match=r"experiment\.eval_seed_stride=2: seeds would share mission draws"):
-        experiment_config(compose(["+experiment=sgl_rate", "experiment.eval_seed_stride=2",
-                                   "eval.episodes=3"]))
+        experiment_config(
+            compose(["+experiment=sgl_rate", "experiment.eval_seed_stride=2", "eval.episodes=3"])
+        )
 
 
 def test_a_failing_job_leaves_a_failed_result_and_reraises(tmp_path):
@@ -139,8 +155,11 @@ def test_a_resumed_job_that_finished_is_not_run_again(tmp_path, monkeypatch):
     again = run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
     assert again == first
     with pytest.raises(RuntimeError, match="evaluated again"):  # other overrides: not the finished job
-        run_point(compose(overrides + ["train.resume=true", "eval.episodes=2"]), tmp_path,
-                  overrides + ["train.resume=true", "eval.episodes=2"])
+        run_point(
+            compose(overrides + ["train.resume=true", "eval.episodes=2"]),
+            tmp_path,
+            overrides + ["train.resume=true", "eval.episodes=2"],
+        )
     assert json.loads((tmp_path / "result.json").read_text())["status"] == "failed"
     with pytest.raises(RuntimeError, match="evaluated again"):  # a failed job is no finished one
         run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
@@ -155,8 +174,19 @@ def test_every_algorithm_has_an_identity_at_its_default_budget():
     assert job_identity(compose(["+experiment=scalability", "algorithm=cgr", "seed=1"])) != ids["cgr"]
     assert job_identity(compose(["+experiment=sgl_rate", "algorithm=cgr", "train.resume=true"])) == ids["cgr"]
     # the evaluation seed stride counts through the effective evaluation seed, a stride of 0 included
-    strides = {job_identity(compose(["+experiment=scalability", "algorithm=cgr", "seed=1",
-                                     f"experiment.eval_seed_stride={stride}"])) for stride in (0, 100, 200)}
+    strides = {
+        job_identity(
+            compose(
+                [
+                    "+experiment=scalability",
+                    "algorithm=cgr",
+                    "seed=1",
+                    f"experiment.eval_seed_stride={stride}",
+                ]
+            )
+        )
+        for stride in (0, 100, 200)
+    }
     assert len(strides) == 3
 
 
@@ -164,43 +194,98 @@ def test_the_default_point_of_different_sweeps_is_one_job():
     """60 Mbps on the SGL-rate axis, 100 / 200 kJ on the E_max axis, 10560 CMs and the K = 3 Mode 1
     scalability point are the default configuration, written as integers or floats: one identity; so are
     3-slot burst survival and K = 3 Mode 2. 61 Mbps is another."""
-    points = [["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60"],
-              ["+experiment=battery", "resources.ncs_battery_kj=100", "resources.cs_battery_kj=200"],
-              ["+experiment=cm_count", "scenario.domains.D1.missions.common_total=10560"],
-              ["+experiment=scalability", "scenario=k3", "mode=common"]]
+    points = [
+        ["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60"],
+        ["+experiment=battery", "resources.ncs_battery_kj=100", "resources.cs_battery_kj=200"],
+        ["+experiment=cm_count", "scenario.domains.D1.missions.common_total=10560"],
+        ["+experiment=scalability", "scenario=k3", "mode=common"],
+    ]
     ids = {job_identity(compose(point + ["algorithm=hicms"])) for point in points}
     assert len(ids) == 1
-    burst = [["+experiment=burst_survival", "mode.burst.survival_slots=3"],
-             ["+experiment=scalability", "scenario=k3", "mode=burst"]]
+    burst = [
+        ["+experiment=burst_survival", "mode.burst.survival_slots=3"],
+        ["+experiment=scalability", "scenario=k3", "mode=burst"],
+    ]
     assert len({job_identity(compose(point + ["algorithm=hicms"])) for point in burst} | ids) == 2
-    assert job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=61", "algorithm=hicms"])) not in ids
-    assert job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60.5", "algorithm=hicms"])) not in ids
+    assert (
+        job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=61", "algorithm=hicms"]))
+        not in ids
+    )
+    assert (
+        job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60.5", "algorithm=hicms"]))
+        not in ids
+    )
 
 
 def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_path, capsys):
     """A command-line value of a swept key replaces the experiment's; a job counts as done when the archive
     holds a finished result of its identity, wherever and under whatever experiment it ran."""
-    jobs = experiment.sweep_jobs("sgl_rate", ["algorithm=ncms", "sgl.fixed_rate_mbps=20,40", "eval.episodes=5"])
+    jobs = experiment.sweep_jobs(
+        "sgl_rate", ["algorithm=ncms", "sgl.fixed_rate_mbps=20,40", "eval.episodes=5"]
+    )
     assert len(jobs) == 2 * 3
-    assert jobs[0] == ["algorithm=ncms", "sgl.fixed_rate_mbps=20", "seed=0", "+experiment=sgl_rate",
-                       "eval.episodes=5"]
+    assert jobs[0] == [
+        "algorithm=ncms",
+        "sgl.fixed_rate_mbps=20",
+        "seed=0",
+        "+experiment=sgl_rate",
+        "eval.episodes=5",
+    ]
     assert {o for job in experiment.sweep_jobs("scalability") for o in job if o.startswith("algorithm=")} == {
-        f"algorithm={a}" for a in ("hicms", "idms", "icms", "ncms", "bts", "cgr")}
+        f"algorithm={a}" for a in ("hicms", "idms", "icms", "ncms", "bts", "cgr")
+    }
     # the default point, archived from a scalability sweep, is the SGL-rate sweep's 60 Mbps
     done = tmp_path / "archive" / "k3" / "0" / "result.json"
     done.parent.mkdir(parents=True)
-    done.write_text(json.dumps({"status": "ok", "identity": job_identity(compose(
-        ["+experiment=scalability", "scenario=k3", "mode=common", "algorithm=ncms", "seed=1", "eval.episodes=5"]))}))
+    done.write_text(
+        json.dumps(
+            {
+                "status": "ok",
+                "identity": job_identity(
+                    compose(
+                        [
+                            "+experiment=scalability",
+                            "scenario=k3",
+                            "mode=common",
+                            "algorithm=ncms",
+                            "seed=1",
+                            "eval.episodes=5",
+                        ]
+                    )
+                ),
+            }
+        )
+    )
     failed = tmp_path / "archive" / "k3" / "1" / "result.json"
     failed.parent.mkdir(parents=True)
-    failed.write_text(json.dumps({"status": "failed", "identity": job_identity(compose(
-        ["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60", "algorithm=ncms", "seed=2", "eval.episodes=5"]))}))
+    failed.write_text(
+        json.dumps(
+            {
+                "status": "failed",
+                "identity": job_identity(
+                    compose(
+                        [
+                            "+experiment=sgl_rate",
+                            "sgl.fixed_rate_mbps=60",
+                            "algorithm=ncms",
+                            "seed=2",
+                            "eval.episodes=5",
+                        ]
+                    )
+                ),
+            }
+        )
+    )
     overrides = ["algorithm=ncms", "sgl.fixed_rate_mbps=20,60", "eval.episodes=5"]
     count, missing = experiment.pending_jobs(tmp_path / "archive", ["sgl_rate"], overrides)["sgl_rate"]
     assert count == 6 and len(missing) == 5
     assert ["algorithm=ncms", "sgl.fixed_rate_mbps=60", "seed=1"] not in [job[:3] for job in missing]
-    assert report_main([str(tmp_path / "archive"), "--pending", "sgl_rate",
-                        *(f"--override={o}" for o in overrides)]) == 0
+    assert (
+        report_main(
+            [str(tmp_path / "archive"), "--pending", "sgl_rate", *(f"--override={o}" for o in overrides)]
+        )
+        == 0
+    )
     assert "| sgl_rate | 6 | 1 | 5 | ncms 5 |" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         report_main([str(tmp_path / "archive"), "--pending", "sgl_rates"])
@@ -212,7 +297,9 @@ def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monk
     experiment, whose own labels do not count), relabels it, and never takes one that differs."""
     point = ["algorithm=ncms", "seed=0", *TINY]
     archive = tmp_path / "archive"
-    first = run_point(compose(["+experiment=sgl_rate", *point]), archive / "sweep" / "0", ["+experiment=sgl_rate", *point])
+    first = run_point(
+        compose(["+experiment=sgl_rate", *point]), archive / "sweep" / "0", ["+experiment=sgl_rate", *point]
+    )
 
     def no_evaluation(*args, **kwargs):
         raise RuntimeError("evaluated again")
@@ -233,8 +320,12 @@ def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monk
 
 def test_paper_table_mode2_splits_add_up_but_for_the_papers_own_slip():
     # copied as published: the paper's K = 5 HICMS Mode 2 entry reads 17070 (12701/4377), which sums to 17078
-    off = {(k, a) for k, row in SCALABILITY["burst"].items() for a, v in row.items()
-           if v.common + v.burst != v.total}
+    off = {
+        (k, a)
+        for k, row in SCALABILITY["burst"].items()
+        for a, v in row.items()
+        if v.common + v.burst != v.total
+    }
     assert off == {(5, "hicms")}
     assert SCALABILITY["common"][3]["hicms"].total == 10927
 
@@ -245,9 +336,17 @@ def tiny_runs(tmp_path_factory):
     """One multirun through Hydra (2 jobs, basic launcher) and a direct job per point of POINTS."""
     root = tmp_path_factory.mktemp("runs")
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    cmd = [sys.executable, "-m", "hicms.experiment", "+experiment=sgl_rate",
-           f"hydra.sweep.dir={root / 'sgl_rate'}", "algorithm=hicms,ncms", "sgl.fixed_rate_mbps=60", "seed=0",
-           *TINY]
+    cmd = [
+        sys.executable,
+        "-m",
+        "hicms.experiment",
+        "+experiment=sgl_rate",
+        f"hydra.sweep.dir={root / 'sgl_rate'}",
+        "algorithm=hicms,ncms",
+        "sgl.fixed_rate_mbps=60",
+        "seed=0",
+        *TINY,
+    ]
     done = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     for name, points in POINTS.items():
@@ -265,8 +364,16 @@ def test_tiny_sweeps_run_through_the_report(tiny_runs, tmp_path):
     assert summary["problems"] == []
     assert summary["experiments"] == EXPERIMENTS  # in the paper's order
     pngs = set(summary["files"]["png"])
-    assert {"convergence.png", "sgl_rate.png", "battery.png", "cm_count.png", "scalability.png",
-            "burst_rate_cms_gain.png", "burst_rate_cross_domain.png", "burst_survival_cms_gain.png"} <= pngs
+    assert {
+        "convergence.png",
+        "sgl_rate.png",
+        "battery.png",
+        "cm_count.png",
+        "scalability.png",
+        "burst_rate_cms_gain.png",
+        "burst_rate_cross_domain.png",
+        "burst_survival_cms_gain.png",
+    } <= pngs
     for png in pngs:
         assert (tmp_path / "report" / png).read_bytes()[:4] == b"\x89PNG"
     text = (tmp_path / "report" / "report.md").read_text()
@@ -290,13 +397,26 @@ def test_a_planned_job_without_a_folder_is_named(tiny_runs, tmp_path):
     shutil.copytree(tiny_runs / "sgl_rate", copy / "sgl_rate")
     shutil.rmtree(copy / "sgl_rate" / "1")
     summary = make_report(copy, tmp_path / "report")
-    assert any("runs/sgl_rate/1" in p and "not started" in p and "algorithm=ncms" in p
-               for p in summary["problems"])
+    assert any(
+        "runs/sgl_rate/1" in p and "not started" in p and "algorithm=ncms" in p for p in summary["problems"]
+    )
 
 
 # ------------------------------------------------------------------------------------------ fixture runs
-def fake_job(folder: Path, experiment: str, algorithm: str, seed: int, x, completed: list[int], status="ok",
-             panel=None, scenario="k3", mode="common", x_override=None, extra=()):
+def fake_job(
+    folder: Path,
+    experiment: str,
+    algorithm: str,
+    seed: int,
+    x,
+    completed: list[int],
+    status="ok",
+    panel=None,
+    scenario="k3",
+    mode="common",
+    x_override=None,
+    extra=(),
+):
     """A job folder as hicms.experiment leaves it, with known numbers (``completed`` per evaluation
     episode); status None leaves a folder without result.json."""
     x_override = x_override or f"sgl.fixed_rate_mbps={x}"
@@ -305,11 +425,29 @@ def fake_job(folder: Path, experiment: str, algorithm: str, seed: int, x, comple
     (folder / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
     if status is None:
         return
-    episodes = [{"seed": 1000 + 100 * seed + i, "completed": c, "completed_common": c, "completed_burst": 0,
-                 "mcr": c / 100.0, "generated": 100} for i, c in enumerate(completed)]
-    result = {"experiment": experiment, "overrides": overrides, "algorithm": algorithm,
-              "scenario": scenario, "mode": mode, "n_domains": int(scenario[1:]), "seed": seed, "x": x,
-              "panel": panel, "status": status}
+    episodes = [
+        {
+            "seed": 1000 + 100 * seed + i,
+            "completed": c,
+            "completed_common": c,
+            "completed_burst": 0,
+            "mcr": c / 100.0,
+            "generated": 100,
+        }
+        for i, c in enumerate(completed)
+    ]
+    result = {
+        "experiment": experiment,
+        "overrides": overrides,
+        "algorithm": algorithm,
+        "scenario": scenario,
+        "mode": mode,
+        "n_domains": int(scenario[1:]),
+        "seed": seed,
+        "x": x,
+        "panel": panel,
+        "status": status,
+    }
     if status == "ok":
         result.update(episodes=episodes, history=[{"episode": 0, "mcr": 0.5}])
     else:
@@ -370,13 +508,20 @@ def test_an_archive_of_the_runs_gives_the_same_report(tmp_path):
     (runs / "sweep" / "h0" / "checkpoint.pt").write_bytes(b"weights")
     (runs / "linked").symlink_to(elsewhere / "sweep", target_is_directory=True)
     assert report_main([str(runs), "--archive", str(tmp_path / "archive")]) == 0
-    copied = sorted(p.relative_to(tmp_path / "archive").as_posix() for p in (tmp_path / "archive").rglob("*")
-                    if p.is_file())
-    assert copied == sorted([f"sweep/h{s}/{f}" for s in range(3) for f in ("result.json", ".hydra/overrides.yaml")]
-                            + [f"linked/n{s}/{f}" for s in range(3) for f in ("result.json", ".hydra/overrides.yaml")])
+    copied = sorted(
+        p.relative_to(tmp_path / "archive").as_posix()
+        for p in (tmp_path / "archive").rglob("*")
+        if p.is_file()
+    )
+    assert copied == sorted(
+        [f"sweep/h{s}/{f}" for s in range(3) for f in ("result.json", ".hydra/overrides.yaml")]
+        + [f"linked/n{s}/{f}" for s in range(3) for f in ("result.json", ".hydra/overrides.yaml")]
+    )
     make_report(runs, tmp_path / "report")
     make_report(tmp_path / "archive", tmp_path / "report_of_archive")
-    assert read_csv(tmp_path / "report" / "sgl_rate.csv") == read_csv(tmp_path / "report_of_archive" / "sgl_rate.csv")
+    assert read_csv(tmp_path / "report" / "sgl_rate.csv") == read_csv(
+        tmp_path / "report_of_archive" / "sgl_rate.csv"
+    )
 
 
 def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
@@ -394,8 +539,11 @@ def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
     assert "`runs/sgl_sweep/b1`" in problems and "failed: RuntimeError: boom" in problems
     assert "`runs/sgl_sweep/b2`" in problems and "no result.json" in problems
     assert "idms (x=20): seed 2: no job folder" in problems
-    rows = {(r["series"], r["x"]): r for r in read_csv(tmp_path / "report" / "sgl_rate.csv")
-            if r["metric"] == "completed"}
+    rows = {
+        (r["series"], r["x"]): r
+        for r in read_csv(tmp_path / "report" / "sgl_rate.csv")
+        if r["metric"] == "completed"
+    }
     assert rows[("hicms", "20")]["status"] == "ok"
     for key, n in ((("hicms", "60"), "1"), (("idms", "20"), "2")):
         assert rows[key]["status"] == "incomplete" and rows[key]["mean"] == "" and rows[key]["n_seeds"] == n
@@ -409,11 +557,19 @@ def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
 def test_a_rerun_of_a_failed_point_completes_its_cell(tmp_path):
     runs = tmp_path / "runs"
     for seed in (0, 1, 2):
-        fake_job(runs / "sweep" / f"a{seed}", "sgl_rate", "hicms", seed, 20, [10],
-                 status="failed" if seed else "ok")
+        fake_job(
+            runs / "sweep" / f"a{seed}",
+            "sgl_rate",
+            "hicms",
+            seed,
+            20,
+            [10],
+            status="failed" if seed else "ok",
+        )
     for seed in (1, 2):  # rerun elsewhere, resuming: still the same sweep point
-        fake_job(runs / "rerun" / f"a{seed}", "sgl_rate", "hicms", seed, 20, [10],
-                 extra=("train.resume=true",))
+        fake_job(
+            runs / "rerun" / f"a{seed}", "sgl_rate", "hicms", seed, 20, [10], extra=("train.resume=true",)
+        )
     summary = make_report(runs, tmp_path / "report")
     assert summary["problems"] == []
     text = (tmp_path / "report" / "report.md").read_text()
@@ -424,13 +580,23 @@ def test_scalability_beside_the_paper_with_ratios_and_bound(tmp_path):
     runs = tmp_path / "runs"
     for seed in (0, 1, 2):
         for algorithm, completed in (("hicms", 200), ("idms", 100), ("cgr", 150)):
-            fake_job(runs / "scal" / f"{algorithm}{seed}", "scalability", algorithm, seed, "k2", [completed],
-                     panel="common", scenario="k2", x_override="scenario=k2")
+            fake_job(
+                runs / "scal" / f"{algorithm}{seed}",
+                "scalability",
+                algorithm,
+                seed,
+                "k2",
+                [completed],
+                panel="common",
+                scenario="k2",
+                x_override="scenario=k2",
+            )
     bound = runs / "bounds" / "0"
     (bound / ".hydra").mkdir(parents=True)
     (bound / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(["scenario=k2", "seed=1000"]))
-    (bound / "bound.json").write_text(json.dumps({"scenario": "k2", "mode": "common", "seed": 1000,
-                                                  "bound_completed": 400.0}))
+    (bound / "bound.json").write_text(
+        json.dumps({"scenario": "k2", "mode": "common", "seed": 1000, "bound_completed": 400.0})
+    )
     make_report(runs, tmp_path / "report")
     rows = {r["series"]: r for r in read_csv(tmp_path / "report" / "scalability_vs_paper.csv")}
     assert float(rows["hicms"]["paper"]) == 5395 and float(rows["hicms"]["ours_mean"]) == 200

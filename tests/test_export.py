@@ -23,15 +23,27 @@ def expected_layout(n_slots: int, n_sats: int, n_stations: int, n_links: int) ->
     """Key -> (dtype kind, shape) of the npz, from docs/contact_plan.md."""
     t, n, g, e = n_slots, n_sats, n_stations, n_links
     return {
-        "epoch_utc": ("U", ()), "slot_s": ("f", ()), "n_slots": ("i", ()),
-        "elevation_mask_deg": ("f", ()), "los_margin_km": ("f", ()), "earth_radius_km": ("f", ()),
+        "epoch_utc": ("U", ()),
+        "slot_s": ("f", ()),
+        "n_slots": ("i", ()),
+        "elevation_mask_deg": ("f", ()),
+        "los_margin_km": ("f", ()),
+        "earth_radius_km": ("f", ()),
         "propagator": ("U", ()),
-        "sat_domain": ("i", (n,)), "sat_plane": ("i", (n,)), "sat_slot": ("i", (n,)),
+        "sat_domain": ("i", (n,)),
+        "sat_plane": ("i", (n,)),
+        "sat_slot": ("i", (n,)),
         "sat_is_cs": ("b", (n,)),
-        "sat_elements": ("f", (n, 6)), "sat_pos_ecef_km": ("f", (t, n, 3)),
-        "station_lat_deg": ("f", (g,)), "station_lon_deg": ("f", (g,)), "station_alt_m": ("f", (g,)),
-        "sgl_visible": ("b", (t, n, g)), "sunlit_s": ("f", (t, n)),
-        "link_edges": ("i", (e, 2)), "link_kind": ("i", (e,)), "link_feasible": ("b", (t, e)),
+        "sat_elements": ("f", (n, 6)),
+        "sat_pos_ecef_km": ("f", (t, n, 3)),
+        "station_lat_deg": ("f", (g,)),
+        "station_lon_deg": ("f", (g,)),
+        "station_alt_m": ("f", (g,)),
+        "sgl_visible": ("b", (t, n, g)),
+        "sunlit_s": ("f", (t, n)),
+        "link_edges": ("i", (e, 2)),
+        "link_kind": ("i", (e,)),
+        "link_feasible": ("b", (t, e)),
         "link_rate_mbps": ("f", (t, e)),
     }
 
@@ -169,8 +181,13 @@ def test_read_ion_names_the_bad_line(tmp_path, files):
 
 
 def test_cli_exports_into_export_dir(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "hicms.export", "scenario=k2", "export.dir=out",
-                             "time.n_slots=24"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-m", "hicms.export", "scenario=k2", "export.dir=out", "time.n_slots=24"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     out = tmp_path / "out"
     # export.dir is resolved against the starting directory, and nothing else is written anywhere

@@ -67,23 +67,28 @@ def test_ecef_positions_match_sgp4(plan, satellites, slot_times, deep_space):
     ref = np.stack([sat.at(slot_times).frame_xyz(itrs).km.T for sat in satellites], axis=1)  # [T, N, 3]
     err = np.linalg.norm(plan.sat_pos_ecef_km.numpy() - ref, axis=-1)
     near, deep = err[:, ~deep_space], err[:, deep_space]
-    print(f"\nECEF error near-Earth: max {near.max():.2f} km, median {np.median(near):.2f} km; "
-          f"deep space: max {deep.max():.2f} km, median {np.median(deep):.2f} km")
+    print(
+        f"\nECEF error near-Earth: max {near.max():.2f} km, median {np.median(near):.2f} km; "
+        f"deep space: max {deep.max():.2f} km, median {np.median(deep):.2f} km"
+    )
     assert near.max() < 25.0 and np.median(near) < 15.0
     assert deep.max() < 40.0 and np.median(deep) < 22.0
 
 
 def test_elevations_and_visibility_match_skyfield(plan, satellites, slot_times, deep_space):
-    stations = [wgs84.latlon(s.latitude_deg, s.longitude_deg, elevation_m=s.altitude_m)
-                for s in plan.stations]
+    stations = [
+        wgs84.latlon(s.latitude_deg, s.longitude_deg, elevation_m=s.altitude_m) for s in plan.stations
+    ]
     ref = np.empty(tuple(plan.elevation_deg.shape))
     for n, sat in enumerate(satellites):
         for g, station in enumerate(stations):
             alt, _, _ = (sat - station).at(slot_times).altaz()
             ref[:, n, g] = alt.degrees
     err = np.abs(plan.elevation_deg.numpy() - ref)
-    print(f"\nelevation error near-Earth: max {err[:, ~deep_space].max():.3f} deg, "
-          f"median {np.median(err[:, ~deep_space]):.4f}; deep space: max {err[:, deep_space].max():.3f} deg")
+    print(
+        f"\nelevation error near-Earth: max {err[:, ~deep_space].max():.3f} deg, "
+        f"median {np.median(err[:, ~deep_space]):.4f}; deep space: max {err[:, deep_space].max():.3f} deg"
+    )
     assert err[:, ~deep_space].max() < 2.0 and np.median(err[:, ~deep_space]) < 0.1
     assert err[:, deep_space].max() < 0.3
 
@@ -100,24 +105,29 @@ def test_tle_domain_matches_skyfield_from_the_same_lines(ts):
     d4 = (plan.topology.sat_domain == plan.domain_names.index("D4")).numpy()
     tles = read_tle_file(resolve_data_path(plan.domains[3].constellation.tle_file))
     times = skyfield_times(ts, plan.epoch, np.arange(plan.n_slots) * plan.slot_s)
-    ref = np.stack([EarthSatellite(l1, l2, name, ts).at(times).frame_xyz(itrs).km.T
-                    for name, l1, l2 in tles], axis=1)
+    ref = np.stack(
+        [EarthSatellite(l1, l2, name, ts).at(times).frame_xyz(itrs).km.T for name, l1, l2 in tles], axis=1
+    )
     ours = plan.sat_pos_ecef_km[:, d4].numpy()
     err = np.linalg.norm(ours - ref, axis=-1)
     # the plan takes UTC as UT1; turning the Earth on by UT1 - UTC (+0.086 s here) leaves metres
     angle = times.dut1[:, None] * EARTH_ROTATION_RAD_S
     cos, sin = np.cos(angle), np.sin(angle)
-    ours_ut1 = np.stack((cos * ours[..., 0] + sin * ours[..., 1], -sin * ours[..., 0] + cos * ours[..., 1],
-                         ours[..., 2]), axis=-1)
+    ours_ut1 = np.stack(
+        (cos * ours[..., 0] + sin * ours[..., 1], -sin * ours[..., 0] + cos * ours[..., 1], ours[..., 2]),
+        axis=-1,
+    )
     err_ut1 = np.linalg.norm(ours_ut1 - ref, axis=-1)
-    print(f"\nTLE domain ECEF error: max {err.max() * 1000:.1f} m; "
-          f"with UT1: max {err_ut1.max() * 1000:.3f} m")
+    print(
+        f"\nTLE domain ECEF error: max {err.max() * 1000:.1f} m; with UT1: max {err_ut1.max() * 1000:.3f} m"
+    )
     assert err.max() < 1.0
     assert err_ut1.max() < 0.02
 
 
-def sunlit_seconds_reference(position_gcrs_km: np.ndarray, sun_gcrs_km: np.ndarray, slot_samples: int
-                             ) -> np.ndarray:
+def sunlit_seconds_reference(
+    position_gcrs_km: np.ndarray, sun_gcrs_km: np.ndarray, slot_samples: int
+) -> np.ndarray:
     """Seconds of sunlight per slot from 1 s samples: lit iff the segment satellite-sun misses the Earth."""
     to_sun = sun_gcrs_km - position_gcrs_km
     along = np.clip(-(position_gcrs_km * to_sun).sum(-1) / (to_sun * to_sun).sum(-1), 0.0, 1.0)
@@ -138,15 +148,23 @@ def test_sunlit_seconds_match_skyfield_and_astropy_sun(plan, satellites, ts):
     times = skyfield_times(ts, plan.epoch, seconds)
     domain = plan.topology.sat_domain.numpy()
     # four satellites of each domain, spread over its planes
-    sample = np.concatenate([np.flatnonzero(domain == k)[np.linspace(0, n_k - 1, 4).astype(int)]
-                             for k, n_k in enumerate(np.bincount(domain))])
-    ref = np.stack([sunlit_seconds_reference(satellites[n].at(times).position.km.T, sun, slot_samples)
-                    for n in sample], axis=1)  # [T, S]
+    sample = np.concatenate(
+        [
+            np.flatnonzero(domain == k)[np.linspace(0, n_k - 1, 4).astype(int)]
+            for k, n_k in enumerate(np.bincount(domain))
+        ]
+    )
+    ref = np.stack(
+        [sunlit_seconds_reference(satellites[n].at(times).position.km.T, sun, slot_samples) for n in sample],
+        axis=1,
+    )  # [T, S]
     err = np.abs(plan.sunlit_s[:, sample].numpy() - ref)
     partial = (ref > 0) & (ref < plan.slot_s)
-    print(f"\nsunlit seconds error: mean {err.mean():.3f} s a slot, max {err.max():.2f} s; "
-          f"{(ref < plan.slot_s).sum()} slots with shadow, "
-          f"mean error there {err[ref < plan.slot_s].mean():.2f} s")
+    print(
+        f"\nsunlit seconds error: mean {err.mean():.3f} s a slot, max {err.max():.2f} s; "
+        f"{(ref < plan.slot_s).sum()} slots with shadow, "
+        f"mean error there {err[ref < plan.slot_s].mean():.2f} s"
+    )
     assert (ref < plan.slot_s).sum() > 200 and partial.sum() > 30  # the sample does cross the shadow
     assert err.mean() <= 10.0
     assert err[partial].mean() <= 5.0

@@ -20,8 +20,15 @@ from hicms.network.contact_plan import build_contact_plan
 from hicms.train import train
 
 # a small, fast scenario: K = 2 over 24 slots with updates every 6 slots
-SMALL = ["scenario=k2", "time.n_slots=24", "algorithm.minibatch_slots=6", "train.envs=2", "train.progress=false",
-         "eval.episodes=2", "train.checkpoint_every=1"]
+SMALL = [
+    "scenario=k2",
+    "time.n_slots=24",
+    "algorithm.minibatch_slots=6",
+    "train.envs=2",
+    "train.progress=false",
+    "eval.episodes=2",
+    "train.checkpoint_every=1",
+]
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +47,9 @@ def test_every_algorithm_and_logger_config_composes(algorithm, logger):
 
 def test_four_branch_net_keeps_agents_apart():
     torch.manual_seed(0)
-    net = FourBranchNet(n_agents=3, n_entities=5, n_out=6, branch_width=8, hidden_width=16, share_params=False,
-                        head_gain=1.0)
+    net = FourBranchNet(
+        n_agents=3, n_entities=5, n_out=6, branch_width=8, hidden_width=16, share_params=False, head_gain=1.0
+    )
     x = torch.rand(7, 3, 4, 5)
     y = net(x)
     assert y.shape == (7, 3, 6)
@@ -135,8 +143,16 @@ def test_resume_equals_uninterrupted(tmp_path, small_plan):
 
 
 def test_hicms_beats_bts_after_a_few_dozen_episodes(tmp_path):
-    overrides = ["scenario=k2", "time.n_slots=72", "train.envs=4", "train.progress=false", "eval.episodes=4",
-                 "train.episodes=32", "train.checkpoint_every=100", "seed=0"]
+    overrides = [
+        "scenario=k2",
+        "time.n_slots=72",
+        "train.envs=4",
+        "train.progress=false",
+        "eval.episodes=4",
+        "train.episodes=32",
+        "train.checkpoint_every=100",
+        "seed=0",
+    ]
     plan = build_contact_plan(plan_config(compose(overrides)))
     trained = train(compose([*overrides, f"train.out_dir={tmp_path}"]), plan=plan)["eval"]
     random = evaluate(compose([*overrides, "algorithm=bts"]), plan=plan)

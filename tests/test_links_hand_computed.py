@@ -27,12 +27,15 @@ def closest_approach_km(r1: torch.Tensor, r2: torch.Tensor) -> float:
     return float(torch.linalg.vector_norm(r1 + s * d))
 
 
-@pytest.mark.parametrize(("r1", "r2", "expected"), [
-    (7000.0, 7000.0, 2.0 * math.acos(6458.137 / 7000.0)),  # 0.792105 rad = 45.38 deg
-    (42164.0, 42164.0, 2.0 * math.acos(6458.137 / 42164.0)),  # GEO pair: 2.834048 rad = 162.38 deg
-    (7000.0, 42164.0, math.acos(6458.137 / 7000.0) + math.acos(6458.137 / 42164.0)),
-    (6458.137, 6458.137, 0.0),  # on the clearance sphere: no line of sight at all
-])
+@pytest.mark.parametrize(
+    ("r1", "r2", "expected"),
+    [
+        (7000.0, 7000.0, 2.0 * math.acos(6458.137 / 7000.0)),  # 0.792105 rad = 45.38 deg
+        (42164.0, 42164.0, 2.0 * math.acos(6458.137 / 42164.0)),  # GEO pair: 2.834048 rad = 162.38 deg
+        (7000.0, 42164.0, math.acos(6458.137 / 7000.0) + math.acos(6458.137 / 42164.0)),
+        (6458.137, 6458.137, 0.0),  # on the clearance sphere: no line of sight at all
+    ],
+)
 def test_theta_max_hand_cases(r1, r2, expected):
     assert float(theta_max_rad(km(r1), km(r2), CLEARANCE_KM)) == pytest.approx(expected, abs=1e-12)
 

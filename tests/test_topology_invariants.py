@@ -17,8 +17,9 @@ from hicms.network.contact_plan import build_contact_plan
 from hicms.network.topology import KIND_IDL, KIND_INTER_PLANE, KIND_INTRA_PLANE
 
 SCENARIOS = {
-    **{name: [f"scenario={name}", "time.n_slots=24"]
-       for name in ("k2", "k3", "k4", "k4_gps_tle", "k5", "k6")},
+    **{
+        name: [f"scenario={name}", "time.n_slots=24"] for name in ("k2", "k3", "k4", "k4_gps_tle", "k5", "k6")
+    },
     "mega": ["scenario=mega", "time.n_slots=1"],
 }
 
@@ -151,8 +152,10 @@ def test_idl_matching_is_one_to_one_and_takes_the_nearest_pair_first(plan):
     domain = topo.sat_domain
     pos0 = plan.sat_pos_eci_km[0]
     for a, b in {tuple(sorted(x)) for x in torch.stack((domain[idl[:, 0]], domain[idl[:, 1]]), 1).tolist()}:
-        pair = idl[((domain[idl[:, 0]] == a) & (domain[idl[:, 1]] == b))
-                   | ((domain[idl[:, 0]] == b) & (domain[idl[:, 1]] == a))]
+        pair = idl[
+            ((domain[idl[:, 0]] == a) & (domain[idl[:, 1]] == b))
+            | ((domain[idl[:, 0]] == b) & (domain[idl[:, 1]] == a))
+        ]
         assert len(set(pair[:, 0].tolist())) == len(set(pair[:, 1].tolist())) == len(pair)
         cs_a = torch.nonzero((domain == a) & topo.sat_is_cs).squeeze(1)
         cs_b = torch.nonzero((domain == b) & topo.sat_is_cs).squeeze(1)

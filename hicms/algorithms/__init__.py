@@ -66,8 +66,11 @@ def build_agent(cfg: Any, env) -> Agent:
 def checkpoint_meta(cfg: Any, env) -> dict:
     """What a checkpoint must agree on with the run that loads it."""
     meta = {
-        "algorithm": cfg.algorithm.name, "scenario": cfg.scenario.name, "action_structure": env.structure,
-        "agents": {g: len(i) for g, i in env.group_index.items()}, "share_params": bool(cfg.algorithm.share_params),
+        "algorithm": cfg.algorithm.name,
+        "scenario": cfg.scenario.name,
+        "action_structure": env.structure,
+        "agents": {g: len(i) for g, i in env.group_index.items()},
+        "share_params": bool(cfg.algorithm.share_params),
     }
     if env.structure == "hierarchical":
         meta["tms_state"] = env.setup.env.tms_state

@@ -48,8 +48,12 @@ class A2CConfig:
         require(self.minibatch_slots > 0, f"{path}.minibatch_slots", self.minibatch_slots, "must be > 0")
         require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be > 0")
         require(0.0 < self.target_tau <= 1.0, f"{path}.target_tau", self.target_tau, "must lie in (0, 1]")
-        require(self.branch_width > 0 and self.hidden_width > 0, f"{path}.hidden_width", self.hidden_width,
-                "layer widths must be > 0")
+        require(
+            self.branch_width > 0 and self.hidden_width > 0,
+            f"{path}.hidden_width",
+            self.hidden_width,
+            "layer widths must be > 0",
+        )
 
 
 class StageLearner(torch.nn.Module):
@@ -63,9 +67,14 @@ class StageLearner(torch.nn.Module):
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         g = stage.group
         self.estimator = TD0Estimator(gamma=cfg.gamma, value_network=self.target_critic)
-        self.estimator.set_keys(value=stage.entry("state_value"), reward=stage.reward, done=(g, "done"),
-                                terminated=(g, "terminated"), advantage=stage.entry("advantage"),
-                                value_target=stage.entry("value_target"))
+        self.estimator.set_keys(
+            value=stage.entry("state_value"),
+            reward=stage.reward,
+            done=(g, "done"),
+            terminated=(g, "terminated"),
+            advantage=stage.entry("advantage"),
+            value_target=stage.entry("value_target"),
+        )
         rms = dict(alpha=cfg.rmsprop_alpha, eps=cfg.rmsprop_eps)
         self.actor_opt = torch.optim.RMSprop(self.actor.parameters(), lr=cfg.actor_lr, **rms)
         self.critic_opt = torch.optim.RMSprop(self.critic.parameters(), lr=cfg.critic_lr, **rms)
@@ -88,8 +97,12 @@ class StageLearner(torch.nn.Module):
         entropy = (dist.entropy() * weight).flatten(0, -2).sum(0) / count
         value = self.critic(batch).get(stage.entry("state_value"))[..., 0]
         critic_loss = (0.5 * ((target - value) ** 2 * weight).flatten(0, -2).sum(0) / count).sum()
-        return {"actor_loss": actor_loss, "critic_loss": critic_loss, "entropy": entropy.mean(),
-                "advantage": (advantage * weight).sum() / weight.sum().clamp_min(1.0)}
+        return {
+            "actor_loss": actor_loss,
+            "critic_loss": critic_loss,
+            "entropy": entropy.mean(),
+            "advantage": (advantage * weight).sum() / weight.sum().clamp_min(1.0),
+        }
 
     def update(self, batch: TensorDictBase) -> dict[str, float]:
         out = self.losses(batch)
@@ -128,8 +141,10 @@ class HierarchicalA2C(torch.nn.Module):
         return logs
 
     def optimizer_state(self) -> dict:
-        return {k: {"actor": lr.actor_opt.state_dict(), "critic": lr.critic_opt.state_dict()}
-                for k, lr in self.learners.items()}
+        return {
+            k: {"actor": lr.actor_opt.state_dict(), "critic": lr.critic_opt.state_dict()}
+            for k, lr in self.learners.items()
+        }
 
     def load_optimizer_state(self, state: dict) -> None:
         for k, lr in self.learners.items():

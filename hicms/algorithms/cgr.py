@@ -50,8 +50,10 @@ class CgrPolicy(TensorDictModuleBase):
     def __init__(self, env):
         super().__init__()
         if env.structure != "flat":
-            raise ValueError(f"env.action_structure={env.structure!r}: CGR needs 'flat' (a CS chooses among "
-                             "its downlink, ISLs and IDLs in one action)")
+            raise ValueError(
+                f"env.action_structure={env.structure!r}: CGR needs 'flat' (a CS chooses among "
+                "its downlink, ISLs and IDLs in one action)"
+            )
         self.in_keys = [("metrics", "slot"), ("cs", "action_mask"), ("ncs", "action_mask")]
         self.out_keys = [("cs", "action"), ("ncs", "action")]
         tables = env.tables
@@ -70,8 +72,10 @@ class CgrPolicy(TensorDictModuleBase):
         elif ("metrics", "slot") in tensordict.keys(include_nested=True):
             slot = tensordict.get(("metrics", "slot"))
         else:
-            raise KeyError("CGR needs the slot: ('metrics', 'slot') is missing from the tensordict; "
-                           "call policy(tensordict, env) instead")
+            raise KeyError(
+                "CGR needs the slot: ('metrics', 'slot') is missing from the tensordict; "
+                "call policy(tensordict, env) instead"
+            )
         t = slot.long().clamp(0, self.n_slots - 1).to(self.cs_action.device)
         tensordict.set(("cs", "action"), self.cs_action[t])
         tensordict.set(("ncs", "action"), self.ncs_action[t])

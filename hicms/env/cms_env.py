@@ -41,8 +41,15 @@ class CmsEnv(EnvBase):
 
     batch_locked = True
 
-    def __init__(self, plan: ContactPlan, setup: EnvSetup, device: torch.device | str | None = None,
-                 seed: int = 0, antennas_per_station: int | None = None, domains: list | None = None):
+    def __init__(
+        self,
+        plan: ContactPlan,
+        setup: EnvSetup,
+        device: torch.device | str | None = None,
+        seed: int = 0,
+        antennas_per_station: int | None = None,
+        domains: list | None = None,
+    ):
         """``domains`` (DomainConfig list) sets the mission loads when they differ from the plan's (a plan
         reused across a sweep of mission totals); their constellations must be the plan's."""
         device = torch.device(device or "cpu")
@@ -54,13 +61,17 @@ class CmsEnv(EnvBase):
         domains = list(domains) if domains is not None else plan.domains
         for mine, theirs in zip(domains, plan.domains, strict=False):
             if (mine.name, mine.constellation) != (theirs.name, theirs.constellation) or len(domains) != len(
-                    plan.domains):
-                raise ConfigError(f"scenario.domains: domain {mine.name!r} does not match the contact plan's "
-                                  f"{theirs.name!r}: the plan was built for another scenario")
+                plan.domains
+            ):
+                raise ConfigError(
+                    f"scenario.domains: domain {mine.name!r} does not match the contact plan's "
+                    f"{theirs.name!r}: the plan was built for another scenario"
+                )
         self.domains = domains
         self.classes = mission_classes(domains, plan.n_slots, setup.missions, setup.mode.burst)
-        self.tables: StaticTables = build_tables(self.plan, setup, self.classes, self._sgl_reference_rate(),
-                                                 device)
+        self.tables: StaticTables = build_tables(
+            self.plan, setup, self.classes, self._sgl_reference_rate(), device
+        )
         self.n_aux = plan.topology.n_aux
         self.n_relays = self.tables.n_relays
         self.group_index = {"cs": self.tables.cs_index, "ncs": self.tables.ncs_index}
@@ -81,7 +92,10 @@ class CmsEnv(EnvBase):
 
     def _action_sizes(self) -> dict[str, int]:
         flat = self.n_relays + 2
-        return {"cs": flat if self.structure == "flat" else structures.BMS_ACTIONS, "ncs": structures.BMS_ACTIONS}
+        return {
+            "cs": flat if self.structure == "flat" else structures.BMS_ACTIONS,
+            "ncs": structures.BMS_ACTIONS,
+        }
 
     def _tms_entities(self) -> int:
         """TMS entities: [own state,] the mean of the BMS joint state, then one per IDL partner."""
@@ -104,22 +118,36 @@ class CmsEnv(EnvBase):
             actions = {"action": Categorical(sizes[g], shape=(n,), dtype=torch.long)}
             rewards = {"reward": Unbounded((n, 1), dtype=torch.float32)}
             if g == "cs" and self.structure == "hierarchical":
-                entries["tms_observation"] = Bounded(0.0, 2.0, (n, FEATURES, self._tms_entities()),
-                                                     dtype=torch.float32)
-                entries["tms_action_mask"] = Binary(n=self.n_aux + 2, shape=(n, self.n_aux + 2), dtype=torch.bool)
+                entries["tms_observation"] = Bounded(
+                    0.0, 2.0, (n, FEATURES, self._tms_entities()), dtype=torch.float32
+                )
+                entries["tms_action_mask"] = Binary(
+                    n=self.n_aux + 2, shape=(n, self.n_aux + 2), dtype=torch.bool
+                )
                 entries["bms_active"] = Binary(n=1, shape=(n, 1), dtype=torch.bool)
                 actions["tms_action"] = Categorical(self.n_aux + 2, shape=(n,), dtype=torch.long)
                 rewards["tms_reward"] = Unbounded((n, 1), dtype=torch.float32)
             obs[g] = Composite(entries, shape=(n,))
             act[g] = Composite(actions, shape=(n,))
             rew[g] = Composite(rewards, shape=(n,))
-            done[g] = Composite({key: Categorical(2, (n, 1), dtype=torch.bool)
-                                 for key in ("done", "terminated", "truncated")}, shape=(n,))
+            done[g] = Composite(
+                {
+                    key: Categorical(2, (n, 1), dtype=torch.bool)
+                    for key in ("done", "terminated", "truncated")
+                },
+                shape=(n,),
+            )
         count = lambda *shape: Unbounded(shape, dtype=torch.long)  # noqa: E731
         metrics = {name: count() for name in COUNTERS + SLOT_COUNTERS + ("stored",)}
-        metrics.update(generated_by_origin=count(k), completed_by_origin=count(k), completed_by_deliverer=count(k), completed_matrix=count(k, k),
-                       mcr=Unbounded((), dtype=torch.float32), cm_share_by_deliverer=Unbounded((k,)),
-                       slot=count())
+        metrics.update(
+            generated_by_origin=count(k),
+            completed_by_origin=count(k),
+            completed_by_deliverer=count(k),
+            completed_matrix=count(k, k),
+            mcr=Unbounded((), dtype=torch.float32),
+            cm_share_by_deliverer=Unbounded((k,)),
+            slot=count(),
+        )
         obs["metrics"] = Composite(metrics)
         for key in ("done", "terminated", "truncated"):
             done[key] = Categorical(2, (1,), dtype=torch.bool)
@@ -138,12 +166,20 @@ class CmsEnv(EnvBase):
         ``origin`` (satellite) and ``cls`` (index into ``self.classes``); ``None`` restores random draws.
         Takes effect at the next reset (hand-computed tests, the bound's scenarios)."""
         if missions is not None and len(missions) != self.batch_size[0]:
-            raise ValueError(f"script_missions needs one mission set per batch entry: got {len(missions)} for "
-                             f"batch_size={self.batch_size[0]}")
-        self._scripted = None if missions is None else [
-            order_pool(m["created"], m["origin"], m["cls"], self.classes, self.plan.n_slots, self.plan.n_sats)
-            for m in missions
-        ]
+            raise ValueError(
+                f"script_missions needs one mission set per batch entry: got {len(missions)} for "
+                f"batch_size={self.batch_size[0]}"
+            )
+        self._scripted = (
+            None
+            if missions is None
+            else [
+                order_pool(
+                    m["created"], m["origin"], m["cls"], self.classes, self.plan.n_slots, self.plan.n_sats
+                )
+                for m in missions
+            ]
+        )
 
     def _draw_pool(self, b: int) -> dict[str, torch.Tensor]:
         if self._scripted is not None:
@@ -155,8 +191,9 @@ class CmsEnv(EnvBase):
             counts.append(dom.constellation.n_sats)
             start += dom.constellation.n_sats
         gen = torch.Generator().manual_seed(int(self._seeds[b]))
-        return draw_missions(self.classes, offsets, counts, plan.n_slots, self.setup.missions.generation == "exact",
-                             gen)
+        return draw_missions(
+            self.classes, offsets, counts, plan.n_slots, self.setup.missions.generation == "exact", gen
+        )
 
     def _stack_pools(self) -> None:
         """Pad the per-scenario pools into [B, M] tensors, with slot start pointers and buffer bounds."""
@@ -165,8 +202,10 @@ class CmsEnv(EnvBase):
         width = max(max(sizes), 1)
         fields = {}
         for name, fill in (("origin", 0), ("cls", 0), ("deadline", 0), ("key", 0), ("created", t_slots)):
-            rows = [torch.cat((p[name], torch.full((width - len(p[name]),), fill, dtype=torch.long)))
-                    for p in self._pools]
+            rows = [
+                torch.cat((p[name], torch.full((width - len(p[name]),), fill, dtype=torch.long)))
+                for p in self._pools
+            ]
             fields[name] = torch.stack(rows)
         created = fields["created"]
         slot_ptr = torch.searchsorted(created, torch.arange(t_slots + 1).expand(len(sizes), -1).contiguous())
@@ -189,7 +228,9 @@ class CmsEnv(EnvBase):
         self._arrivals = dynamics.arrival_table(self._pool, self._slot_ptr, self._max_new, self.tables)
 
     # ----------------------------------------------------------------- reset and step
-    def _reset(self, tensordict: TensorDictBase | None = None, seed: int | None = None, **kwargs) -> TensorDictBase:
+    def _reset(
+        self, tensordict: TensorDictBase | None = None, seed: int | None = None, **kwargs
+    ) -> TensorDictBase:
         if seed is not None:
             self._set_seed(seed)
         b_size = self.batch_size[0]
@@ -215,8 +256,9 @@ class CmsEnv(EnvBase):
                 dev_mask = mask.to(self.device)
                 self._state[dev_mask] = fresh[dev_mask]
             self._reset_counters(mask.to(self.device))
-            self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters,
-                                          rows=mask.to(self.device))
+            self._used = dynamics.collect(
+                self._state, self._arrivals, self.tables, self._counters, rows=mask.to(self.device)
+            )
         out = self._observe(bms_active=None)
         done = torch.zeros(b_size, 1, dtype=torch.bool, device=self.device)
         self._write_done(out, done)
@@ -237,7 +279,10 @@ class CmsEnv(EnvBase):
 
     def _reset_counters(self, mask: torch.Tensor) -> None:
         b_size, k = self.batch_size[0], self.plan.n_domains
-        zeros = {name: torch.zeros(b_size, dtype=torch.long, device=self.device) for name in COUNTERS + SLOT_COUNTERS}
+        zeros = {
+            name: torch.zeros(b_size, dtype=torch.long, device=self.device)
+            for name in COUNTERS + SLOT_COUNTERS
+        }
         zeros["completed_matrix"] = torch.zeros(b_size, k, k, dtype=torch.long, device=self.device)
         zeros["generated_by_origin"] = torch.zeros(b_size, k, dtype=torch.long, device=self.device)
         fresh = TensorDict(zeros, batch_size=[b_size], device=self.device)
@@ -253,15 +298,26 @@ class CmsEnv(EnvBase):
         # handed out (observations, rewards, metrics) is computed outside it, so a rollout's tensors stay
         # ordinary ones that a loss can backpropagate through
         with torch.inference_mode():
-            out = dynamics.step_slot(self._state, choice, self.tables, self._counters, self.antennas,
-                                     self._key_span, used=self._used)
-            self._used = dynamics.collect(self._state, self._arrivals, self.tables, self._counters, used=self._used)
+            out = dynamics.step_slot(
+                self._state,
+                choice,
+                self.tables,
+                self._counters,
+                self.antennas,
+                self._key_span,
+                used=self._used,
+            )
+            self._used = dynamics.collect(
+                self._state, self._arrivals, self.tables, self._counters, used=self._used
+            )
         scale = self.setup.env.reward_scale_gbit
         if self.setup.env.reward == "team":
             team = (out["downlinked_gbit"].sum(1) - out["rejected_gbit"].sum(1)) / self.plan.n_sats
             reward = (team[:, None] / scale).clamp(-2, 2).expand(-1, self.plan.n_sats)
         else:
-            reward = ((out["downlinked_gbit"] + out["origin_credit_gbit"] - out["rejected_gbit"]) / scale).clamp(-2, 2)
+            reward = (
+                (out["downlinked_gbit"] + out["origin_credit_gbit"] - out["rejected_gbit"]) / scale
+            ).clamp(-2, 2)
         result = self._observe(bms_active=bms_active)
         for g in GROUPS:
             r = reward[:, self.group_index[g]].float()[..., None]
@@ -307,8 +363,10 @@ class CmsEnv(EnvBase):
             raise KeyError(f"action entry {key} is missing from the tensordict passed to step()")
         n = len(self.group_index[group])
         if action.shape != (self.batch_size[0], n):
-            raise ValueError(f"action {key} has shape {tuple(action.shape)}; expected "
-                             f"{(self.batch_size[0], n)} (batch, agents)")
+            raise ValueError(
+                f"action {key} has shape {tuple(action.shape)}; expected "
+                f"{(self.batch_size[0], n)} (batch, agents)"
+            )
         action = action.to(self.device).long()
         if self.setup.env.check_actions:
             mask = self._masks[(group, f"{name}_mask")]
@@ -320,8 +378,10 @@ class CmsEnv(EnvBase):
             allowed = mask.gather(-1, action[..., None])[..., 0]
             if not allowed.all():
                 b, a = (int(x) for x in torch.nonzero(~allowed)[0])
-                raise ValueError(f"action {key}[{b}, {a}] = {int(action[b, a])} is masked (infeasible) for agent "
-                                 f"{self.group_map[group][a]} at slot {int(self._state['t'][b])}")
+                raise ValueError(
+                    f"action {key}[{b}, {a}] = {int(action[b, a])} is masked (infeasible) for agent "
+                    f"{self.group_map[group][a]} at slot {int(self._state['t'][b])}"
+                )
         return action
 
     # ----------------------------------------------------------------- observations
@@ -347,7 +407,9 @@ class CmsEnv(EnvBase):
         satellite features, so that each observation is a single index_select in its final layout."""
         n = self.plan.n_sats
         relay = self.plan.topology.relay_sat
-        entity = torch.cat((torch.arange(n, device=relay.device)[:, None], torch.where(relay >= 0, relay, n)), 1)
+        entity = torch.cat(
+            (torch.arange(n, device=relay.device)[:, None], torch.where(relay >= 0, relay, n)), 1
+        )
         feature = torch.arange(FEATURES, device=relay.device)[:, None] * (n + 1)
         feasible = self.tables.feasible  # [T, N, L+2]
         direct = self.structure == "direct"
@@ -357,13 +419,13 @@ class CmsEnv(EnvBase):
             if g == "cs" and self.structure == "flat":
                 ent, mask = entity[idx], structures.flat_mask(feasible[:, idx])
             else:
-                ent = entity[idx, :structures.OWN_DOMAIN_CHOICES]
+                ent = entity[idx, : structures.OWN_DOMAIN_CHOICES]
                 mask = structures.bms_mask(feasible[:, idx], direct_only=direct)
             self._obs_index[(g, "observation")] = (feature[None] + ent[:, None, :]).flatten()  # [n, 4, E]
             self._mask_table[(g, "action_mask")] = mask
             if g == "cs" and self.structure == "hierarchical":
                 # the TMS sees its own domain as the mean over the CS and its present ISL relays, then its IDLs
-                aux = entity[idx, None, structures.OWN_DOMAIN_CHOICES:]
+                aux = entity[idx, None, structures.OWN_DOMAIN_CHOICES :]
                 self._obs_index[(g, "aux")] = (feature[None] + aux).flatten()
                 isls = relay[idx, : structures.OWN_DOMAIN_CHOICES - 1]
                 self._mean_count = 1.0 + (isls >= 0).sum(1).float()[:, None]  # [n, 1]
@@ -386,13 +448,18 @@ class CmsEnv(EnvBase):
                 mean = obs.sum(-1, keepdim=True) / self._mean_count[None, :, :, None]
                 aux = table.index_select(1, self._obs_index[(g, "aux")]).view(b_size, n_g, FEATURES, -1)
                 tms_mask = self._mask_table[(g, "tms_action_mask")][t]
-                parts = (obs[..., :1], mean, aux) if self.setup.env.tms_state == "own_and_mean" else (mean, aux)
+                parts = (
+                    (obs[..., :1], mean, aux) if self.setup.env.tms_state == "own_and_mean" else (mean, aux)
+                )
                 group["tms_observation"] = torch.cat(parts, -1)
                 group["tms_action_mask"] = tms_mask
                 self._masks[(g, "tms_action_mask")] = tms_mask
                 self.full_action_spec[g, "tms_action"].update_mask(tms_mask)
-                group["bms_active"] = bms_active if bms_active is not None else torch.ones(
-                    b_size, n_g, 1, dtype=torch.bool, device=self.device)
+                group["bms_active"] = (
+                    bms_active
+                    if bms_active is not None
+                    else torch.ones(b_size, n_g, 1, dtype=torch.bool, device=self.device)
+                )
             out[g] = TensorDict(group, batch_size=[b_size, n_g], device=self.device)
         out["metrics"] = self._metrics()
         return out
@@ -405,9 +472,14 @@ class CmsEnv(EnvBase):
         cm_from = (matrix * self.tables.domain_is_cm[None, None, :]).sum(2)
         values = {name: c[name].clone() for name in COUNTERS + SLOT_COUNTERS}
         values.update(
-            stored=stored, generated_by_origin=c["generated_by_origin"].clone(), completed_by_origin=matrix.sum(1), completed_by_deliverer=by_deliverer,
-            completed_matrix=matrix.clone(), mcr=(c["completed"].float() / c["generated"].clamp_min(1).float()),
-            cm_share_by_deliverer=cm_from.float() / by_deliverer.clamp_min(1).float(), slot=self._state["t"].clone(),
+            stored=stored,
+            generated_by_origin=c["generated_by_origin"].clone(),
+            completed_by_origin=matrix.sum(1),
+            completed_by_deliverer=by_deliverer,
+            completed_matrix=matrix.clone(),
+            mcr=(c["completed"].float() / c["generated"].clamp_min(1).float()),
+            cm_share_by_deliverer=cm_from.float() / by_deliverer.clamp_min(1).float(),
+            slot=self._state["t"].clone(),
         )
         return TensorDict(values, batch_size=[self.batch_size[0]], device=self.device)
 
@@ -420,11 +492,35 @@ class CmsEnv(EnvBase):
         for g in GROUPS:
             n = len(self.group_index[g])
             if g == "cs" and self.structure == "hierarchical":
-                out.append(Stage(g, "tms", n, self._tms_entities(), self.n_aux + 2, (g, "tms_observation"),
-                                 (g, "tms_action_mask"), (g, "tms_action"), (g, "tms_reward"), None))
+                out.append(
+                    Stage(
+                        g,
+                        "tms",
+                        n,
+                        self._tms_entities(),
+                        self.n_aux + 2,
+                        (g, "tms_observation"),
+                        (g, "tms_action_mask"),
+                        (g, "tms_action"),
+                        (g, "tms_reward"),
+                        None,
+                    )
+                )
             active = (g, "bms_active") if (g == "cs" and self.structure == "hierarchical") else None
-            out.append(Stage(g, "bms", n, self._entities(g), sizes[g], (g, "observation"), (g, "action_mask"),
-                             (g, "action"), (g, "reward"), active))
+            out.append(
+                Stage(
+                    g,
+                    "bms",
+                    n,
+                    self._entities(g),
+                    sizes[g],
+                    (g, "observation"),
+                    (g, "action_mask"),
+                    (g, "action"),
+                    (g, "reward"),
+                    active,
+                )
+            )
         return out
 
     @property
@@ -456,15 +552,24 @@ class CmsEnv(EnvBase):
         return self._used
 
 
-def make_env(overrides: list[str] | None = None, cfg: Any = None, plan: ContactPlan | None = None,
-             device: str | None = None) -> CmsEnv:
+def make_env(
+    overrides: list[str] | None = None,
+    cfg: Any = None,
+    plan: ContactPlan | None = None,
+    device: str | None = None,
+) -> CmsEnv:
     """Build an environment from Hydra overrides or a composed config; reuse ``plan`` when given."""
     cfg = cfg if cfg is not None else compose(overrides)
     return env_from_config(cfg, plan=plan, device=device)
 
 
-def env_from_config(cfg: Any, plan: ContactPlan | None = None, device: str | None = None,
-                    batch_size: int | None = None, seed: int | None = None) -> CmsEnv:
+def env_from_config(
+    cfg: Any,
+    plan: ContactPlan | None = None,
+    device: str | None = None,
+    batch_size: int | None = None,
+    seed: int | None = None,
+) -> CmsEnv:
     """The environment a composed config describes; ``plan`` (built from an equal scenario) is reused."""
     setup = env_setup(cfg)
     if batch_size is not None:
@@ -479,5 +584,11 @@ def env_from_config(cfg: Any, plan: ContactPlan | None = None, device: str | Non
     if str(device).startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError(f"device={device!r}: CUDA is not available on this machine")
     seed = int(cfg.get("seed", 0)) if seed is None else seed
-    return CmsEnv(plan, setup, device=device, seed=seed, antennas_per_station=antennas,
-                  domains=list(plan_cfg.scenario.domains.values()))
+    return CmsEnv(
+        plan,
+        setup,
+        device=device,
+        seed=seed,
+        antennas_per_station=antennas,
+        domains=list(plan_cfg.scenario.domains.values()),
+    )

@@ -89,9 +89,17 @@ class Cost:
             raise ValueError("Cost: a rate table needs the index of each entry's row in it, and only then")
 
 
-def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, costs: list[Cost],
-                    limit: list[torch.Tensor], totals: list[torch.Tensor], n_sats: int,
-                    key_span: int, unfit_by: torch.Tensor | None = None) -> tuple[torch.Tensor, list[torch.Tensor]]:
+def in_order_within(
+    part: torch.Tensor,
+    group: torch.Tensor,
+    key: torch.Tensor,
+    costs: list[Cost],
+    limit: list[torch.Tensor],
+    totals: list[torch.Tensor],
+    n_sats: int,
+    key_span: int,
+    unfit_by: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """Which entries fit, in serving order within each group, under every per-group budget.
 
     Only entries where ``part`` [B, W] is True take part; ``group`` [B, W] is a satellite index (< N where
@@ -140,7 +148,9 @@ def in_order_within(part: torch.Tensor, group: torch.Tensor, key: torch.Tensor, 
             value = value * at_entries(cost.table, row, at_entries(cost.index, row, col))
         units = (value * UNITS).round().long() if cost.units is None else at_entries(cost.units, row, col)
         running = units.cumsum(0)
-        floored = torch.cat(((budget * UNITS).floor().long(), torch.zeros_like(budget[:, :1], dtype=torch.long)), 1)
+        floored = torch.cat(
+            ((budget * UNITS).floor().long(), torch.zeros_like(budget[:, :1], dtype=torch.long)), 1
+        )
         threshold = floored.view(-1) + running.index_select(0, first) - units.index_select(0, first)
         ok &= running <= threshold.index_select(0, segment)
         picked.append(value)
@@ -167,9 +177,17 @@ def _queue_key_bits(n_sats: int, key_span: int, width: int) -> tuple[int, int, i
 QUEUE_BIG = 1 << 62  # a budget no queue reaches: sums of whole bits over one row stay far below 2**62
 
 
-def queues_within(holder: torch.Tensor, key: torch.Tensor, cost: Cost, limit: torch.Tensor, active: torch.Tensor,
-                  counts: torch.Tensor, totals: torch.Tensor, n_sats: int,
-                  key_span: int) -> tuple[torch.Tensor, torch.Tensor]:
+def queues_within(
+    holder: torch.Tensor,
+    key: torch.Tensor,
+    cost: Cost,
+    limit: torch.Tensor,
+    active: torch.Tensor,
+    counts: torch.Tensor,
+    totals: torch.Tensor,
+    n_sats: int,
+    key_span: int,
+) -> tuple[torch.Tensor, torch.Tensor]:
     """``in_order_within`` for whole queues: every active satellite offers all the entries it holds, in
     serving order while its budget lasts. ``holder`` [B, W] (N on free entries), ``key`` their ranks,
     ``cost`` with integer ``units``, ``limit`` [B, N] budgets (in ``cost.value``'s unit), ``active`` [B, N]
@@ -188,12 +206,16 @@ def queues_within(holder: torch.Tensor, key: torch.Tensor, cost: Cost, limit: to
     col_bits, key_bits, bits = _queue_key_bits(n_sats, key_span, width)
     if int((counts * over).sum()) <= ROW_SORT_SHARE * holder.numel() or bits > 63:
         part = torch.cat((active, torch.zeros_like(active[:, :1])), 1).gather(1, holder)
-        sent, (sent_cost,) = in_order_within(part, holder, key, [cost], [limit], [totals * active], n_sats, key_span)
+        sent, (sent_cost,) = in_order_within(
+            part, holder, key, [cost], [limit], [totals * active], n_sats, key_span
+        )
         return sent, sent_cost
     device = holder.device
     shift = col_bits + key_bits
     packed = torch.add((key << col_bits) | torch.arange(width, device=device), holder, alpha=1 << shift)
-    if device.type == "cpu":  # numpy sorts values alone, about twice as fast as torch.sort (docs/performance.md)
+    if (
+        device.type == "cpu"
+    ):  # numpy sorts values alone, about twice as fast as torch.sort (docs/performance.md)
         packed = torch.from_numpy(np.sort(packed.numpy(), axis=1))
     else:
         packed = torch.sort(packed, dim=1).values
@@ -209,11 +231,15 @@ def queues_within(holder: torch.Tensor, key: torch.Tensor, cost: Cost, limit: to
     sent = torch.zeros_like(holder, dtype=torch.bool).scatter_(1, order, within)
     # the float sum of what a tight queue sends, added in serving order as in ``in_order_within``
     value = cost.value.gather(1, order) * within
-    fitted = torch.zeros(batch, n_sats + 1, dtype=value.dtype, device=device).scatter_add_(1, sorted_holder, value)
+    fitted = torch.zeros(batch, n_sats + 1, dtype=value.dtype, device=device).scatter_add_(
+        1, sorted_holder, value
+    )
     return sent, torch.where(over, fitted[:, :n_sats], totals * active)
 
 
-FREE_DEADLINE = 1 << 40  # a free entry's deadline: no slot reaches it, so the expiry test needs no holder test
+FREE_DEADLINE = (
+    1 << 40
+)  # a free entry's deadline: no slot reaches it, so the expiry test needs no holder test
 # (and 2**40 times any buffer width below 2**22 still fits the scatter of deadline sums into the free column)
 
 
@@ -266,9 +292,11 @@ def occupancy(state: TensorDict, n_sats: int, used: int) -> None:
     batch, width = index.shape
     zeros = dict(device=index.device)
     one = torch.ones(batch, width, dtype=torch.long, **zeros)  # an expanded source makes scatter_add slow
-    for name, values, dtype in (("stored_gbit", state["volume"][:, :used], torch.float64),
-                                ("stored_count", one, torch.long),
-                                ("deadline_sum", state["deadline"][:, :used], torch.long)):
+    for name, values, dtype in (
+        ("stored_gbit", state["volume"][:, :used], torch.float64),
+        ("stored_count", one, torch.long),
+        ("deadline_sum", state["deadline"][:, :used], torch.long),
+    ):
         out = torch.zeros(batch, n_sats + 1, dtype=dtype, **zeros).scatter_add_(1, index, values)
         state[name] = out[:, :n_sats]
 
@@ -286,7 +314,10 @@ def arrival_table(pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables
     offsets = torch.arange(max_new, device=device)
     valid = offsets < count[..., None]  # [B, T, max_new]
     idx = (start[..., None] + offsets).clamp(max=pool["origin"].shape[1] - 1).view(batch, -1)
-    fields = [pool[name].gather(1, idx).view(batch, t_slots, max_new) for name in ("origin", "cls", "deadline", "key")]
+    fields = [
+        pool[name].gather(1, idx).view(batch, t_slots, max_new)
+        for name in ("origin", "cls", "deadline", "key")
+    ]
     origin, cls = fields[0], fields[1]
     volume = torch.where(valid, tables.class_volume[cls], 0.0)
     n = tables.storage_max.shape[0]
@@ -298,15 +329,27 @@ def arrival_table(pool: TensorDict, slot_ptr: torch.Tensor, max_new: int, tables
     by_domain = torch.zeros(batch * t_slots, k + 1, dtype=torch.long, device=device)
     by_domain.scatter_add_(1, domain, torch.ones_like(domain))
     return TensorDict(
-        {"fields": torch.stack(fields, 2), "volume": volume, "cum_volume": cum_volume, "count": count,
-         "units": (volume.double() * UNITS).round().long(),
-         "by_domain": by_domain[:, :k].view(batch, t_slots, k)},
-        batch_size=[batch, t_slots], device=device,
+        {
+            "fields": torch.stack(fields, 2),
+            "volume": volume,
+            "cum_volume": cum_volume,
+            "count": count,
+            "units": (volume.double() * UNITS).round().long(),
+            "by_domain": by_domain[:, :k].view(batch, t_slots, k),
+        },
+        batch_size=[batch, t_slots],
+        device=device,
     )
 
 
-def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, counters: TensorDict,
-            rows: torch.Tensor | None = None, used: int | None = None) -> int:
+def collect(
+    state: TensorDict,
+    arrivals: TensorDict,
+    tables: StaticTables,
+    counters: TensorDict,
+    rows: torch.Tensor | None = None,
+    used: int | None = None,
+) -> int:
     """Collect the missions created at each scenario's current slot (only in ``rows`` if given, e.g. the
     entries of a partial reset); those that do not fit their origin's free storage are dropped. ``used``:
     every buffer column from there on is known to be free (None: unknown). Returns the same bound after
@@ -343,17 +386,27 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     free_rank = is_free.cumsum(1).mul_(is_free)
     columns = torch.arange(scan, device=t.device).expand(batch, -1)
     free_pos = torch.full((batch, max(scan, arriving) + 1), width, dtype=torch.long, device=t.device)
-    free_pos = free_pos.scatter_(1, free_rank, columns)[:, 1:arriving + 1]
+    free_pos = free_pos.scatter_(1, free_rank, columns)[:, 1 : arriving + 1]
     rank = (accept.cumsum(1) - 1).clamp(0, arriving - 1)
     pos = torch.where(accept, free_pos.gather(1, rank), width)
     volume64 = volume.double()
-    for name, value in (("origin", origin), ("cls", cls), ("deadline", deadline), ("key", key),
-                        ("volume", volume64), ("units", now["units"])):
+    for name, value in (
+        ("origin", origin),
+        ("cls", cls),
+        ("deadline", deadline),
+        ("key", key),
+        ("volume", volume64),
+        ("units", now["units"]),
+    ):
         state[name].scatter_(1, pos, value)
     into = torch.where(accept, origin, n)  # the new holder, and the satellite the arrival adds to
     holder.scatter_(1, pos, into)
     holder[:, width] = n
-    for name, values in (("stored_gbit", volume64), ("stored_count", accept.long()), ("deadline_sum", deadline)):
+    for name, values in (
+        ("stored_gbit", volume64),
+        ("stored_count", accept.long()),
+        ("deadline_sum", deadline),
+    ):
         added = torch.zeros(batch, n + 1, dtype=values.dtype, device=t.device).scatter_add_(1, into, values)
         state[name] = state[name] + added[:, :n]
     n_accepted = accept.sum(1)
@@ -370,8 +423,9 @@ def collect(state: TensorDict, arrivals: TensorDict, tables: StaticTables, count
     return max(used, int(torch.where(accept, pos, -1).max()) + 1)
 
 
-def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: StaticTables, antennas: int
-                           ) -> torch.Tensor:
+def limit_station_antennas(
+    is_down: torch.Tensor, t: torch.Tensor, tables: StaticTables, antennas: int
+) -> torch.Tensor:
     """Downlinks a station can serve: at most ``antennas`` per station, highest elevation first."""
     n = is_down.shape[1]
     g_count = int(tables.best_station.max()) + 1
@@ -387,8 +441,15 @@ def limit_station_antennas(is_down: torch.Tensor, t: torch.Tensor, tables: Stati
     return is_down & served
 
 
-def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, counters: TensorDict,
-              antennas: int | None, key_span: int, used: int | None = None) -> dict[str, torch.Tensor]:
+def step_slot(
+    state: TensorDict,
+    choice: torch.Tensor,
+    tables: StaticTables,
+    counters: TensorDict,
+    antennas: int | None,
+    key_span: int,
+    used: int | None = None,
+) -> dict[str, torch.Tensor]:
     """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes.
     ``used``: every buffer column from there on is free (``collect`` returns it; found by a scan if None);
     the step only frees columns, so the bound still holds after it."""
@@ -405,11 +466,17 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     n_choices = tables.choice_target.shape[1]
     low, high = (int(x) for x in torch.aminmax(choice))
     if low < 0 or high >= n_choices:  # a flat lookup would read another satellite's entry
-        raise ValueError(f"a satellite's choice lies outside [0, {n_choices - 1}] (choices {low}..{high}): an "
-                         f"out-of-range action reached the step (env.check_actions=false trusts the policy)")
+        raise ValueError(
+            f"a satellite's choice lies outside [0, {n_choices - 1}] (choices {low}..{high}): an "
+            f"out-of-range action reached the step (env.check_actions=false trusts the policy)"
+        )
     entry = torch.arange(0, n * n_choices, n_choices, device=choice.device) + choice
     target = tables.choice_target.view(-1).index_select(0, entry.view(-1)).view(batch, n)
-    rate = tables.rate_mbps.view(-1).index_select(0, (entry + (t * (n * n_choices))[:, None]).view(-1)).view(batch, n)
+    rate = (
+        tables.rate_mbps.view(-1)
+        .index_select(0, (entry + (t * (n * n_choices))[:, None]).view(-1))
+        .view(batch, n)
+    )
     is_down = choice == 0
     if antennas is not None:
         is_down = limit_station_antennas(is_down, t, tables, antennas)
@@ -425,16 +492,20 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     # what each satellite does with its queue, one code per holder: a relay's index, N + 1 for a downlink, N
     # for no transmission (and for free entries); one gather tells every entry its fate
     down_code = (is_down & sending) + n
-    action_of = torch.cat((down_code + (target - n) * (is_relay & sending), torch.full_like(target[:, :1], n)), 1)
-    rx_j_per_gbit = torch.cat((1e3 / rate.clamp_min(1e-9).double() * tables.rx_w,
-                               torch.zeros_like(battery[:, :1])), 1)
+    action_of = torch.cat(
+        (down_code + (target - n) * (is_relay & sending), torch.full_like(target[:, :1], n)), 1
+    )
+    rx_j_per_gbit = torch.cat(
+        (1e3 / rate.clamp_min(1e-9).double() * tables.rx_w, torch.zeros_like(battery[:, :1])), 1
+    )
     fate = action_of.gather(1, holder)
 
     # senders: each sending satellite's queue in serving order while capacity and energy last
     storage64 = state["stored_gbit"]
     volume_cost = Cost(volume, units=units)  # float64 volumes and whole-bit units kept in the state
-    sent, sent64 = queues_within(holder, key, volume_cost, send_limit, sending, state["stored_count"], storage64,
-                                 n, key_span)
+    sent, sent64 = queues_within(
+        holder, key, volume_cost, send_limit, sending, state["stored_count"], storage64, n, key_span
+    )
     downlinked = sent & (fate == n + 1)
     offered = sent ^ downlinked
     sent_gbit = sent64.float()
@@ -450,10 +521,23 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     offered64 = sent64 * ~is_down
     offered_rx_j = offered64 * rx_j_per_gbit[:, :n]
     into = action_of[:, :n].clamp(max=n)
-    totals = [torch.zeros_like(rx_j_per_gbit).scatter_add_(1, into, v)[:, :n] for v in (offered64, offered_rx_j)]
-    rx_j_each = Cost(volume, table=rx_j_per_gbit, index=holder)  # J per mission: its volume at its sender's rate
-    accepted, (_, rx_j, rejected64) = in_order_within(offered, receiver, key, [volume_cost, rx_j_each],
-                                                      [free_gbit, rx_budget], totals, n, key_span, unfit_by=holder)
+    totals = [
+        torch.zeros_like(rx_j_per_gbit).scatter_add_(1, into, v)[:, :n] for v in (offered64, offered_rx_j)
+    ]
+    rx_j_each = Cost(
+        volume, table=rx_j_per_gbit, index=holder
+    )  # J per mission: its volume at its sender's rate
+    accepted, (_, rx_j, rejected64) = in_order_within(
+        offered,
+        receiver,
+        key,
+        [volume_cost, rx_j_each],
+        [free_gbit, rx_budget],
+        totals,
+        n,
+        key_span,
+        unfit_by=holder,
+    )
     rejected_gbit = rejected64.float()  # by sender
 
     # what the downlinks completed: counters from the (few) downlinked entries only
@@ -484,7 +568,9 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     counters["expired"] += n_expired
     counters["slot_expired"] = n_expired
     # masked_fill_ is slower than a where with a 0-d value
-    free, never = (torch.full((), value, dtype=torch.long, device=holder.device) for value in (n, FREE_DEADLINE))
+    free, never = (
+        torch.full((), value, dtype=torch.long, device=holder.device) for value in (n, FREE_DEADLINE)
+    )
     torch.where(gone, free, torch.where(accepted, receiver, holder, out=holder), out=holder)
     torch.where(gone, never, deadline, out=deadline)
     occupancy(state, n, used)
@@ -493,5 +579,12 @@ def step_slot(state: TensorDict, choice: torch.Tensor, tables: StaticTables, cou
     drained = (battery - tables.nominal_j - tx_j - rx_j).clamp_min(0.0)
     state["battery_j"] = torch.minimum(drained + harvest, tables.battery_max)
     state["t"] = state["t"] + 1
-    return {"sent_gbit": sent_gbit, "downlinked_gbit": down_gbit, "origin_credit_gbit": origin_credit,
-            "rejected_gbit": rejected_gbit, "tx_j": tx_j, "rx_j": rx_j, "storage_before_gbit": storage64.float()}
+    return {
+        "sent_gbit": sent_gbit,
+        "downlinked_gbit": down_gbit,
+        "origin_credit_gbit": origin_credit,
+        "rejected_gbit": rejected_gbit,
+        "tx_j": tx_j,
+        "rx_j": rx_j,
+        "storage_before_gbit": storage64.float(),
+    }

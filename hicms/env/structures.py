@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import torch
 
-OWN_DOMAIN_CHOICES = 5  # flat choices 0..4 stay in the satellite's domain: downlink and its 4 ISLs; IDLs follow
+OWN_DOMAIN_CHOICES = (
+    5  # flat choices 0..4 stay in the satellite's domain: downlink and its 4 ISLs; IDLs follow
+)
 BMS_ACTIONS = OWN_DOMAIN_CHOICES + 1  # and hold
 
 

@@ -44,8 +44,13 @@ class StaticTables:
     domain_is_cm: torch.Tensor  # [K] bool
 
 
-def build_tables(plan: ContactPlan, setup: EnvSetup, classes: list[MissionClass], sgl_ref_rate_mbps: float,
-                 device: torch.device) -> StaticTables:
+def build_tables(
+    plan: ContactPlan,
+    setup: EnvSetup,
+    classes: list[MissionClass],
+    sgl_ref_rate_mbps: float,
+    device: torch.device,
+) -> StaticTables:
     topo = plan.topology
     res = setup.resources
     n_sats, t_slots = plan.n_sats, plan.n_slots
@@ -60,8 +65,9 @@ def build_tables(plan: ContactPlan, setup: EnvSetup, classes: list[MissionClass]
     best_elev, best_station = elev.max(-1)
     any_visible = visible.any(-1)
     best_station = torch.where(any_visible, best_station, -1)
-    down_rate = torch.where(any_visible, plan.sgl_rate_mbps.gather(-1, best_station.clamp_min(0)[..., None])[..., 0],
-                            0.0)
+    down_rate = torch.where(
+        any_visible, plan.sgl_rate_mbps.gather(-1, best_station.clamp_min(0)[..., None])[..., 0], 0.0
+    )
     mean_rate = plan.sgl_rate_mbps.sum(-1) / visible.sum(-1).clamp_min(1)
 
     hold = torch.zeros(t_slots, n_sats, 1, dtype=torch.bool, device=plan.sgl_visible.device)
@@ -76,17 +82,33 @@ def build_tables(plan: ContactPlan, setup: EnvSetup, classes: list[MissionClass]
     harvest = res.harvest_power_w * plan.sunlit_s.clamp(max=plan.slot_s)
     cm = torch.tensor([d.mission_type == "CM" for d in plan.domains])
     out = StaticTables(
-        n_slots=t_slots, slot_s=plan.slot_s, n_relays=n_relays, sat_domain=topo.sat_domain, is_cs=is_cs,
-        cs_index=torch.nonzero(is_cs).squeeze(-1), ncs_index=torch.nonzero(~is_cs).squeeze(-1),
-        choice_target=target, feasible=feasible, rate_mbps=rate, best_station=best_station,
-        best_elevation=best_elev.float(), sgl_mean_rate_mbps=mean_rate.float(), harvest_j=harvest.double(),
-        storage_max=storage_max, battery_max=battery_max, battery_min=(1.0 - res.depth_of_discharge) * battery_max,
-        nominal_j=res.nominal_power_w * plan.slot_s, sgl_tx_w=res.sgl_tx_power_w, isl_tx_w=res.isl_tx_power_w,
-        rx_w=res.rx_power_w, sgl_ref_rate_mbps=sgl_ref_rate_mbps,
+        n_slots=t_slots,
+        slot_s=plan.slot_s,
+        n_relays=n_relays,
+        sat_domain=topo.sat_domain,
+        is_cs=is_cs,
+        cs_index=torch.nonzero(is_cs).squeeze(-1),
+        ncs_index=torch.nonzero(~is_cs).squeeze(-1),
+        choice_target=target,
+        feasible=feasible,
+        rate_mbps=rate,
+        best_station=best_station,
+        best_elevation=best_elev.float(),
+        sgl_mean_rate_mbps=mean_rate.float(),
+        harvest_j=harvest.double(),
+        storage_max=storage_max,
+        battery_max=battery_max,
+        battery_min=(1.0 - res.depth_of_discharge) * battery_max,
+        nominal_j=res.nominal_power_w * plan.slot_s,
+        sgl_tx_w=res.sgl_tx_power_w,
+        isl_tx_w=res.isl_tx_power_w,
+        rx_w=res.rx_power_w,
+        sgl_ref_rate_mbps=sgl_ref_rate_mbps,
         class_volume=torch.tensor([c.volume_gbit for c in classes], dtype=torch.float32),
         class_burst=torch.tensor([c.burst for c in classes]),
         class_domain=torch.tensor([c.domain for c in classes]),
-        max_survival=max(c.survival_slots for c in classes), domain_is_cm=cm,
+        max_survival=max(c.survival_slots for c in classes),
+        domain_is_cm=cm,
     )
     for name, value in out.__dict__.items():
         if isinstance(value, torch.Tensor):

@@ -70,8 +70,9 @@ class ContactPlan:
         return ContactPlan(**moved)
 
 
-def _domain_propagator(domain: DomainConfig, path: str, epoch: datetime, j2: bool, device: torch.device
-                       ) -> tuple[Callable[[torch.Tensor], torch.Tensor], np.ndarray]:
+def _domain_propagator(
+    domain: DomainConfig, path: str, epoch: datetime, j2: bool, device: torch.device
+) -> tuple[Callable[[torch.Tensor], torch.Tensor], np.ndarray]:
     """A function from times [S] (s after the epoch) to inertial positions [S, N_k, 3], and the elements [N_k, 6]."""
     con = domain.constellation
     if con.source == "tle":
@@ -80,8 +81,10 @@ def _domain_propagator(domain: DomainConfig, path: str, epoch: datetime, j2: boo
         except (FileNotFoundError, ValueError) as err:
             raise ConfigError(f"{path}.constellation.tle_file={con.tle_file!r}: {err}") from err
         if len(tles) != con.n_sats:
-            raise ConfigError(f"{path}.constellation.tle_file={con.tle_file!r}: holds {len(tles)} satellites "
-                              f"but planes x sats_per_plane = {con.planes} x {con.sats_per_plane} = {con.n_sats}")
+            raise ConfigError(
+                f"{path}.constellation.tle_file={con.tle_file!r}: holds {len(tles)} satellites "
+                f"but planes x sats_per_plane = {con.planes} x {con.sats_per_plane} = {con.n_sats}"
+            )
         tle_set = TleSet(tles)
 
         def tle_positions(times_s: torch.Tensor) -> torch.Tensor:
@@ -89,9 +92,15 @@ def _domain_propagator(domain: DomainConfig, path: str, epoch: datetime, j2: boo
 
         return tle_positions, tle_set.mean_elements_at(epoch)
     pattern = WalkerPattern(
-        planes=con.planes, sats_per_plane=con.sats_per_plane, phasing=con.phasing, altitude_km=con.altitude_km,
-        inclination_deg=con.inclination_deg, raan_spread_deg=con.walker_raan_spread_deg(),
-        raan_offset_deg=con.raan_offset_deg, eccentricity=con.eccentricity, arg_perigee_deg=con.arg_perigee_deg,
+        planes=con.planes,
+        sats_per_plane=con.sats_per_plane,
+        phasing=con.phasing,
+        altitude_km=con.altitude_km,
+        inclination_deg=con.inclination_deg,
+        raan_spread_deg=con.walker_raan_spread_deg(),
+        raan_offset_deg=con.raan_offset_deg,
+        eccentricity=con.eccentricity,
+        arg_perigee_deg=con.arg_perigee_deg,
     )
     elements = pattern.elements()
     return (lambda times_s: propagate_elements(elements, times_s, j2=j2, device=device)), elements
@@ -101,8 +110,10 @@ def _check_above_margin(elements: np.ndarray, margin_km: float, path: str) -> No
     perigee_alt = elements[:, 0] * (1.0 - elements[:, 1]) - EARTH_RADIUS_KM
     low = perigee_alt <= margin_km
     if low.any():
-        raise ConfigError(f"{path}.constellation.altitude_km: perigee altitude {perigee_alt[low].min():.1f} km is not above "
-                          f"geometry.los_margin_km={margin_km} (the orbit would be inside the atmosphere margin)")
+        raise ConfigError(
+            f"{path}.constellation.altitude_km: perigee altitude {perigee_alt[low].min():.1f} km is not above "
+            f"geometry.los_margin_km={margin_km} (the orbit would be inside the atmosphere margin)"
+        )
 
 
 def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> ContactPlan:
@@ -123,7 +134,9 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
         propagators.append(propagate)
         elements.append(el)
         con = domain.constellation
-        layouts.append(DomainLayout(con.planes, con.sats_per_plane, con.phasing, con.pattern == "star", offset))
+        layouts.append(
+            DomainLayout(con.planes, con.sats_per_plane, con.phasing, con.pattern == "star", offset)
+        )
         offset += con.n_sats
     names = [d.name for d in cfg.scenario.domains.values()]
 
@@ -163,11 +176,25 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
     link_rate = torch.where(feasible, budget.rate_mbps(link_range), 0.0).to(torch.float32)
 
     return ContactPlan(
-        epoch=epoch, slot_s=slot_s, n_slots=n_slots, elevation_mask_deg=cfg.geometry.elevation_mask_deg,
-        los_margin_km=cfg.geometry.los_margin_km, propagator=cfg.geometry.propagator, domain_names=names,
-        domains=list(cfg.scenario.domains.values()), stations=stations, topology=topo,
-        sat_elements=torch.as_tensor(np.concatenate(elements), device=device), sat_pos_eci_km=pos_eci,
-        sat_pos_ecef_km=pos_ecef, station_ecef_km=station_ecef, elevation_deg=elev, sgl_visible=visible,
-        sgl_rate_mbps=sgl_rate, sunlit_s=sunlit, link_range_km=link_range, link_feasible=feasible,
+        epoch=epoch,
+        slot_s=slot_s,
+        n_slots=n_slots,
+        elevation_mask_deg=cfg.geometry.elevation_mask_deg,
+        los_margin_km=cfg.geometry.los_margin_km,
+        propagator=cfg.geometry.propagator,
+        domain_names=names,
+        domains=list(cfg.scenario.domains.values()),
+        stations=stations,
+        topology=topo,
+        sat_elements=torch.as_tensor(np.concatenate(elements), device=device),
+        sat_pos_eci_km=pos_eci,
+        sat_pos_ecef_km=pos_ecef,
+        station_ecef_km=station_ecef,
+        elevation_deg=elev,
+        sgl_visible=visible,
+        sgl_rate_mbps=sgl_rate,
+        sunlit_s=sunlit,
+        link_range_km=link_range,
+        link_feasible=feasible,
         link_rate_mbps=link_rate,
     )

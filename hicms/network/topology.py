@@ -80,8 +80,10 @@ def auxiliary_domains(names: list[str], explicit_pairs: list[list[str]] | None) 
     if k > 3:
         for i, a in enumerate(aux):
             if len(a) > 2:
-                raise ConfigError(f"scenario.auxiliary_pairs: domain {names[i]!r} has {len(a)} auxiliary domains; "
-                                  "with K > 3 each satellite's transceivers allow at most two")
+                raise ConfigError(
+                    f"scenario.auxiliary_pairs: domain {names[i]!r} has {len(a)} auxiliary domains; "
+                    "with K > 3 each satellite's transceivers allow at most two"
+                )
     return [sorted(a) for a in aux]
 
 
@@ -121,8 +123,12 @@ class Topology:
         return self.aux_domain.shape[1]
 
 
-def build_topology(layouts: list[DomainLayout], names: list[str], explicit_pairs: list[list[str]] | None,
-                   pos_slot0: torch.Tensor) -> Topology:
+def build_topology(
+    layouts: list[DomainLayout],
+    names: list[str],
+    explicit_pairs: list[list[str]] | None,
+    pos_slot0: torch.Tensor,
+) -> Topology:
     """Assemble ISLs, CSs and IDLs from the domains' layouts and the slot-0 positions [N, 3]."""
     n_total = sum(lay.n_sats for lay in layouts)
     neighbours = np.concatenate([isl_neighbours(lay) for lay in layouts])
@@ -151,7 +157,9 @@ def build_topology(layouts: list[DomainLayout], names: list[str], explicit_pairs
             idl_partner[cs_global[k2][partner], a_k2] = cs_global[k]
 
     relay = np.concatenate([neighbours, idl_partner], axis=1)
-    kinds = np.array([KIND_INTRA_PLANE, KIND_INTRA_PLANE, KIND_INTER_PLANE, KIND_INTER_PLANE] + [KIND_IDL] * n_aux)
+    kinds = np.array(
+        [KIND_INTRA_PLANE, KIND_INTRA_PLANE, KIND_INTER_PLANE, KIND_INTER_PLANE] + [KIND_IDL] * n_aux
+    )
     src = np.repeat(np.arange(n_total), relay.shape[1])
     dst = relay.reshape(-1)
     kind = np.tile(kinds, n_total)
@@ -166,7 +174,13 @@ def build_topology(layouts: list[DomainLayout], names: list[str], explicit_pairs
 
     as_long = lambda a: torch.as_tensor(a, dtype=torch.long)  # noqa: E731
     return Topology(
-        sat_domain=as_long(sat_domain), sat_plane=as_long(sat_plane), sat_slot=as_long(sat_slot),
-        sat_is_cs=torch.as_tensor(is_cs), edges=as_long(edges), edge_kind=as_long(edge_kind),
-        relay_sat=as_long(relay), relay_edge=as_long(relay_edge), aux_domain=as_long(aux_table),
+        sat_domain=as_long(sat_domain),
+        sat_plane=as_long(sat_plane),
+        sat_slot=as_long(sat_slot),
+        sat_is_cs=torch.as_tensor(is_cs),
+        edges=as_long(edges),
+        edge_kind=as_long(edge_kind),
+        relay_sat=as_long(relay),
+        relay_edge=as_long(relay_edge),
+        aux_domain=as_long(aux_table),
     )

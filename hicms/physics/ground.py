@@ -22,11 +22,14 @@ def geodetic_to_ecef_km(lat_deg: torch.Tensor, lon_deg: torch.Tensor, alt_m: tor
 def local_up(lat_deg: torch.Tensor, lon_deg: torch.Tensor) -> torch.Tensor:
     """Unit normals [G, 3] of the WGS84 ellipsoid: the zenith that elevation is measured from."""
     lat, lon = lat_deg.to(torch.float64) * DEG, lon_deg.to(torch.float64) * DEG
-    return torch.stack((torch.cos(lat) * torch.cos(lon), torch.cos(lat) * torch.sin(lon), torch.sin(lat)), dim=-1)
+    return torch.stack(
+        (torch.cos(lat) * torch.cos(lon), torch.cos(lat) * torch.sin(lon), torch.sin(lat)), dim=-1
+    )
 
 
-def elevation_deg(sat_ecef_km: torch.Tensor, station_ecef_km: torch.Tensor, station_up: torch.Tensor
-                  ) -> tuple[torch.Tensor, torch.Tensor]:
+def elevation_deg(
+    sat_ecef_km: torch.Tensor, station_ecef_km: torch.Tensor, station_up: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Elevation [..., N, G] in degrees and slant range [..., N, G] in km of satellites [..., N, 3] from stations."""
     los = sat_ecef_km[..., :, None, :] - station_ecef_km
     slant = torch.linalg.vector_norm(los, dim=-1)

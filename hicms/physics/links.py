@@ -16,7 +16,9 @@ def geocentric_angle_rad(r1: torch.Tensor, r2: torch.Tensor) -> torch.Tensor:
     return torch.atan2(cross, (r1 * r2).sum(-1))
 
 
-def theta_max_rad(radius1_km: torch.Tensor, radius2_km: torch.Tensor, clearance_radius_km: float) -> torch.Tensor:
+def theta_max_rad(
+    radius1_km: torch.Tensor, radius2_km: torch.Tensor, clearance_radius_km: float
+) -> torch.Tensor:
     """SRR's largest geocentric angle with line of sight: arccos(R/r1) + arccos(R/r2), R = Earth + margin."""
     return torch.acos((clearance_radius_km / radius1_km).clamp(max=1.0)) + torch.acos(
         (clearance_radius_km / radius2_km).clamp(max=1.0)
@@ -52,7 +54,9 @@ class LinkBudget:
     def rate_mbps(self, slant_range_km: torch.Tensor) -> torch.Tensor:
         """Achievable rate at a slant range, clipped to [min_rate_mbps, max_rate_mbps]."""
         loss = (4.0 * math.pi * slant_range_km * self.frequency_hz / SPEED_OF_LIGHT_KM_S) ** 2
-        gains = 10.0 ** ((self.tx_gain_dbi + self.rx_gain_dbi - self.ebn0_required_db - self.margin_db) / 10.0)
+        gains = 10.0 ** (
+            (self.tx_gain_dbi + self.rx_gain_dbi - self.ebn0_required_db - self.margin_db) / 10.0
+        )
         rate_bps = self.tx_power_w * gains / (BOLTZMANN_J_K * self.noise_temperature_k * loss)
         return (rate_bps / 1.0e6).clamp(self.min_rate_mbps, self.max_rate_mbps)
 

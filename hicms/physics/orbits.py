@@ -18,8 +18,14 @@ from sgp4.api import Satrec, SatrecArray
 from hicms.physics.constants import DEG, EARTH_J2, EARTH_MU_KM3_S2, EARTH_RADIUS_KM
 from hicms.physics.time import julian_date
 
-ELEMENT_NAMES = ("semi_major_axis_km", "eccentricity", "inclination_deg", "raan_deg", "arg_perigee_deg",
-                 "mean_anomaly_deg")
+ELEMENT_NAMES = (
+    "semi_major_axis_km",
+    "eccentricity",
+    "inclination_deg",
+    "raan_deg",
+    "arg_perigee_deg",
+    "mean_anomaly_deg",
+)
 
 
 @dataclass(frozen=True)
@@ -82,8 +88,12 @@ def _eccentric_anomaly(mean_anomaly: torch.Tensor, e: torch.Tensor, iterations: 
     return ecc
 
 
-def propagate_elements(elements: np.ndarray | torch.Tensor, times_s: torch.Tensor, j2: bool = False,
-                       device: torch.device | str = "cpu") -> torch.Tensor:
+def propagate_elements(
+    elements: np.ndarray | torch.Tensor,
+    times_s: torch.Tensor,
+    j2: bool = False,
+    device: torch.device | str = "cpu",
+) -> torch.Tensor:
     """Inertial positions [T, N, 3] in km at ``times_s`` seconds after the elements' epoch (float64)."""
     el = torch.as_tensor(elements, dtype=torch.float64, device=device)
     t = torch.as_tensor(times_s, dtype=torch.float64, device=device)[:, None]
@@ -153,6 +163,12 @@ class TleSet:
         out = np.empty((len(self), 6), dtype=np.float64)
         for k, sat in enumerate(self.satrecs):
             sat.sgp4(math.floor(jd0), jd0 - math.floor(jd0))
-            out[k] = (sat.am * sat.radiusearthkm, sat.em, sat.im / DEG, (sat.Om / DEG) % 360.0,
-                      (sat.om / DEG) % 360.0, (sat.mm / DEG) % 360.0)
+            out[k] = (
+                sat.am * sat.radiusearthkm,
+                sat.em,
+                sat.im / DEG,
+                (sat.Om / DEG) % 360.0,
+                (sat.om / DEG) % 360.0,
+                (sat.mm / DEG) % 360.0,
+            )
         return out

@@ -21,7 +21,11 @@ def sun_direction(jd_utc: torch.Tensor) -> torch.Tensor:
     ecl_lon = mean_lon + (1.915 * torch.sin(anomaly) + 0.020 * torch.sin(2.0 * anomaly)) * DEG
     obliquity = (23.439 - 4.0e-7 * n) * DEG
     return torch.stack(
-        (torch.cos(ecl_lon), torch.cos(obliquity) * torch.sin(ecl_lon), torch.sin(obliquity) * torch.sin(ecl_lon)),
+        (
+            torch.cos(ecl_lon),
+            torch.cos(obliquity) * torch.sin(ecl_lon),
+            torch.sin(obliquity) * torch.sin(ecl_lon),
+        ),
         dim=-1,
     )
 

@@ -15,7 +15,9 @@ def parse_epoch_utc(text: str) -> datetime:
     try:
         moment = datetime.fromisoformat(text.replace("Z", "+00:00"))
     except ValueError as err:
-        raise ValueError(f"epoch_utc={text!r} is not an ISO 8601 date-time (e.g. 2022-10-15T04:00:00Z)") from err
+        raise ValueError(
+            f"epoch_utc={text!r} is not an ISO 8601 date-time (e.g. 2022-10-15T04:00:00Z)"
+        ) from err
     if moment.tzinfo is None:
         moment = moment.replace(tzinfo=UTC)
     return moment.astimezone(UTC)
@@ -32,10 +34,7 @@ def gmst_rad(jd_ut1: torch.Tensor) -> torch.Tensor:
     jd_ut1 = jd_ut1.to(torch.float64)
     tut1 = (jd_ut1 - _J2000_JD) / 36525.0
     seconds = (
-        -6.2e-6 * tut1**3
-        + 0.093104 * tut1**2
-        + (876600.0 * 3600.0 + 8640184.812866) * tut1
-        + 67310.54841
+        -6.2e-6 * tut1**3 + 0.093104 * tut1**2 + (876600.0 * 3600.0 + 8640184.812866) * tut1 + 67310.54841
     )
     return torch.remainder(seconds * (2.0 * math.pi / 86400.0), 2.0 * math.pi)
 
