@@ -38,7 +38,7 @@ import scipy.sparse as sp
 import torch
 from omegaconf import DictConfig
 
-from hicms.config import ConfigError, build, require, to_container
+from hicms.config import ConfigError, build, integer_key, require, to_container
 from hicms.contact_graph import earliest_delivery, one_intra_op_thread
 from hicms.env.tables import StaticTables
 from hicms.missions import MissionClass
@@ -817,7 +817,7 @@ def main(cfg: DictConfig) -> None:
     options = bound_config(cfg)
     torch.set_grad_enabled(False)
     t0 = time.perf_counter()
-    seed = int(cfg.seed)
+    seed = integer_key(cfg, "seed", minimum=0)
     env = env_from_config(cfg, batch_size=1, seed=seed)
     env.reset(seed=seed)
     result: dict[str, Any] = {

@@ -37,6 +37,24 @@ def require(ok: bool, path: str, value: Any, why: str) -> None:
         raise ConfigError(f"{path}={value!r}: {why}")
 
 
+def integer_key(cfg: Any, key: str, minimum: int | None = None) -> int:
+    """An integer setting read from the composed configuration by its dotted ``key``, checked the way typed
+    sections are (a whole float is its integer; ``2.5`` or ``"two"`` is an error naming the key), so that
+    untyped run settings (seeds, episode counts) are never silently truncated by ``int()``."""
+    value = OmegaConf.select(cfg, key, default=None)
+    if value is None:
+        raise ConfigError(f"{key}: missing required key")
+    number = _coerce(int, value, key)
+    if minimum is not None:
+        require(
+            number >= minimum,
+            key,
+            value,
+            "must be a positive count" if minimum == 1 else f"must be >= {minimum}",
+        )
+    return number
+
+
 def to_container(node: Any) -> Any:
     if isinstance(node, DictConfig | ListConfig):
         return OmegaConf.to_container(node, resolve=True)
@@ -93,6 +111,10 @@ def _coerce(hint: Any, value: Any, path: str) -> Any:
             raise ConfigError(f"{path}={value!r}: expected a number")
         return float(value)
     if hint is int:
+        # a whole float is its integer (``3.0`` from a sweep's arithmetic or a YAML file); job identities
+        # rely on it (hicms.experiment._canonical)
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{path}={value!r}: expected an integer")
         return value

@@ -17,7 +17,7 @@ import hydra
 import torch
 from omegaconf import DictConfig
 
-from hicms.config import apply_runtime
+from hicms.config import apply_runtime, integer_key
 from hicms.env import structures
 from hicms.env.cms_env import GROUPS, CmsEnv
 from hicms.env.structures import BMS_ACTIONS
@@ -73,7 +73,11 @@ def diagnose(cfg: Any) -> dict[str, Any]:
                 idl[view, 1] += int((sel & took).sum())
 
     result = run_episodes(
-        env, policy, bool(cfg.eval.deterministic), on_decision=count, seed=int(cfg.eval.seed)
+        env,
+        policy,
+        bool(cfg.eval.deterministic),
+        on_decision=count,
+        seed=integer_key(cfg, "eval.seed", minimum=0),
     )
     shares = {}
     for (group, name), count in counts.items():

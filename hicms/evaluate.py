@@ -18,7 +18,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from hicms.algorithms import LEARNED, build_agent, check_algorithm, checkpoint_meta
 from hicms.checkpoint import CheckpointError, load_checkpoint
-from hicms.config import ConfigError, apply_runtime
+from hicms.config import ConfigError, apply_runtime, integer_key
 from hicms.env.cms_env import CmsEnv, env_from_config
 from hicms.network.contact_plan import ContactPlan
 from hicms.stats import mean_ci95
@@ -27,10 +27,8 @@ EPISODE_FIELDS = ("generated", "completed", "completed_common", "completed_burst
 
 
 def make_eval_env(cfg: Any, plan: ContactPlan | None = None) -> CmsEnv:
-    episodes = int(cfg.eval.episodes)
-    if episodes <= 0:
-        raise ConfigError(f"eval.episodes={cfg.eval.episodes!r}: must be a positive count")
-    return env_from_config(cfg, plan=plan, batch_size=episodes, seed=int(cfg.eval.seed))
+    episodes = integer_key(cfg, "eval.episodes", minimum=1)
+    return env_from_config(cfg, plan=plan, batch_size=episodes, seed=integer_key(cfg, "eval.seed", minimum=0))
 
 
 def run_episodes(
@@ -107,12 +105,12 @@ def evaluate(
     seed = None
     if policy is None:
         policy = load_policy(cfg, env)
-        seed = int(cfg.eval.seed)
+        seed = integer_key(cfg, "eval.seed", minimum=0)
     result = {
         "algorithm": name,
         "scenario": cfg.scenario.name,
         "mode": cfg.mode.name,
-        "seed": int(cfg.seed),
+        "seed": integer_key(cfg, "seed", minimum=0),
         **run_episodes(env, policy, bool(cfg.eval.deterministic), seed=seed),
     }
     target = out if out is not None else cfg.eval.get("out")

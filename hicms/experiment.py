@@ -27,7 +27,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from hicms.algorithms import LEARNED, check_algorithm
-from hicms.config import CONF_DIR, build, require, to_container
+from hicms.config import CONF_DIR, build, integer_key, require, to_container
 from hicms.evaluate import EPISODE_FIELDS, evaluate, write_json
 from hicms.train import train
 
@@ -103,7 +103,7 @@ def experiment_config(cfg: Any) -> ExperimentConfig:
             require(
                 OmegaConf.select(cfg, key, default=_ABSENT) is not _ABSENT, label, key, "no such config key"
             )
-    episodes = int(cfg.eval.episodes)
+    episodes = integer_key(cfg, "eval.episodes", minimum=1)
     require(
         exp.eval_seed_stride == 0 or exp.eval_seed_stride >= episodes,
         "experiment.eval_seed_stride",
@@ -137,7 +137,7 @@ def point_of(cfg: Any) -> dict[str, Any]:
         "scenario": cfg.scenario.name,
         "mode": cfg.mode.name,
         "n_domains": len(cfg.scenario.domains),
-        "seed": int(cfg.seed),
+        "seed": integer_key(cfg, "seed", minimum=0),
         "x_key": exp.get("x"),
         "x": value(exp.get("x")),
         "panel_key": exp.get("panel"),
@@ -171,7 +171,9 @@ def job_identity(cfg: Any) -> str:
     stride = OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None)
     stride = ExperimentConfig.eval_seed_stride if stride is None else int(stride)
     container = _canonical(container)
-    container["effective_eval_seed"] = int(cfg.eval.seed) + int(cfg.seed) * stride
+    container["effective_eval_seed"] = (
+        integer_key(cfg, "eval.seed", minimum=0) + integer_key(cfg, "seed", minimum=0) * stride
+    )
     container["results_version"] = RESULTS_VERSION
     text = json.dumps(container, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
@@ -181,8 +183,8 @@ def _canonical(node: Any) -> Any:
     """A whole float as its integer: ``sgl.fixed_rate_mbps=60`` on a command line and the default ``60.0``
     are one value to the typed configuration (a float key reads both alike), so a sweep point equal to the
     default (the SGL-rate sweep's 60 Mbps, the E_max sweep's 100 kJ, the K = 3 scalability point) is one job.
-    An integer key given a whole float (``survival_slots=3.0``) fails when it runs, yet shares the identity of
-    ``3``: ``train.reuse_from`` could hand it that job's result."""
+    Integer keys read a whole float as its integer too (``hicms.config.integer_key`` and the typed sections),
+    so ``survival_slots=3.0`` is the job ``3`` in every respect."""
     if isinstance(node, dict):
         return {key: _canonical(value) for key, value in node.items()}
     if isinstance(node, list):
@@ -320,9 +322,8 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
     out = job_dir / RESULT_FILE
     try:
         identity = job_identity(cfg)
-    except (
-        Exception
-    ):  # a configuration that cannot be identified runs, and fails there with its error recorded
+    except Exception:
+        # a configuration that cannot be identified runs, and fails there with its error recorded
         identity = None
     resume = OmegaConf.select(cfg, "train.resume", default=False)
     if identity is not None and resume and (done := finished_result(out, identity)):
@@ -355,7 +356,10 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
         record.update(point_of(cfg))
         exp = experiment_config(cfg)
         name = check_algorithm(cfg)
-        eval_seed = int(cfg.eval.seed) + int(cfg.seed) * exp.eval_seed_stride
+        eval_seed = (
+            integer_key(cfg, "eval.seed", minimum=0)
+            + integer_key(cfg, "seed", minimum=0) * exp.eval_seed_stride
+        )
         cfg = OmegaConf.merge(cfg, {"eval": {"seed": eval_seed}, "train": {"out_dir": str(job_dir)}})
         if name in LEARNED:
             summary = train(cfg)

@@ -19,7 +19,7 @@ from torchrl.collectors import Collector
 
 from hicms.algorithms import LEARNED, build_agent, check_algorithm, checkpoint_meta
 from hicms.checkpoint import load_checkpoint, save_checkpoint
-from hicms.config import ConfigError, apply_runtime, plan_config
+from hicms.config import ConfigError, apply_runtime, integer_key, plan_config
 from hicms.env.cms_env import env_from_config
 from hicms.evaluate import evaluate, write_json
 from hicms.loggers import make_logger
@@ -49,16 +49,16 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
         )
     run_dir = resolve_run_dir(cfg)
     run_dir.mkdir(parents=True, exist_ok=True)
-    torch.manual_seed(int(cfg.seed))
+    torch.manual_seed(integer_key(cfg, "seed", minimum=0))
     plan = plan if plan is not None else build_contact_plan(plan_config(cfg))
-    n_envs = int(cfg.train.envs)
-    if n_envs <= 0:
-        raise ConfigError(f"train.envs={cfg.train.envs!r}: must be a positive count")
-    env = env_from_config(cfg, plan=plan, batch_size=n_envs, seed=int(cfg.seed) * TRAIN_SEED_STRIDE)
+    n_envs = integer_key(cfg, "train.envs", minimum=1)
+    env = env_from_config(
+        cfg, plan=plan, batch_size=n_envs, seed=integer_key(cfg, "seed", minimum=0) * TRAIN_SEED_STRIDE
+    )
     agent = build_agent(cfg, env)
     learner = agent.learner
     meta = checkpoint_meta(cfg, env)
-    episodes_total = int(cfg.train.episodes)
+    episodes_total = integer_key(cfg, "train.episodes", minimum=1)
     rounds_total = math.ceil(episodes_total / n_envs)
     slots = plan.n_slots
     minibatch = int(cfg.algorithm.minibatch_slots)
@@ -112,7 +112,10 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
                 logger.log_scalar(key, value, step=updates)
             if bool(done[:, -1].all()):
                 rounds_done += 1
-                if rounds_done % int(cfg.train.checkpoint_every) == 0 or rounds_done == rounds_total:
+                if (
+                    rounds_done % integer_key(cfg, "train.checkpoint_every", minimum=1) == 0
+                    or rounds_done == rounds_total
+                ):
                     save_checkpoint(
                         {
                             "meta": meta,

@@ -5,8 +5,9 @@ from __future__ import annotations
 import re
 
 import pytest
+from omegaconf import OmegaConf
 
-from hicms.config import ConfigError, compose, plan_config
+from hicms.config import ConfigError, compose, env_setup, integer_key, plan_config
 from hicms.network.contact_plan import build_contact_plan
 
 D1 = "scenario.domains.D1.constellation"
@@ -84,3 +85,29 @@ def test_station_file_with_a_bad_latitude(tmp_path):
 def test_config_error_is_a_value_error():
     # callers that do not know hicms still catch it
     assert issubclass(ConfigError, ValueError)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "minimum", "message"),
+    [
+        ("eval.episodes", 2.5, 1, "eval.episodes=2.5: expected an integer"),
+        ("eval.episodes", 0, 1, "eval.episodes=0: must be a positive count"),
+        ("train.envs", "four", 1, "train.envs='four': expected an integer"),
+        ("seed", -1, 0, "seed=-1: must be >= 0"),
+        ("seed", True, 0, "seed=True: expected an integer"),
+    ],
+)
+def test_run_settings_are_checked_not_truncated(key, value, minimum, message):
+    cfg = compose()
+    OmegaConf.update(cfg, key, value)
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        integer_key(cfg, key, minimum=minimum)
+
+
+def test_an_integer_setting_reads_a_whole_float_as_its_integer():
+    # the rule job identities rely on: 3.0 is the job 3, in the typed sections and in run settings alike
+    cfg = compose(["mode=burst", "mode.burst.survival_slots=3.0", "eval.episodes=2.0"])
+    assert integer_key(cfg, "eval.episodes", minimum=1) == 2
+    assert type(integer_key(cfg, "eval.episodes")) is int
+    assert env_setup(cfg).mode.burst.survival_slots == 3
+    assert type(env_setup(cfg).mode.burst.survival_slots) is int

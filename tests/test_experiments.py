@@ -204,6 +204,7 @@ def test_the_default_point_of_different_sweeps_is_one_job():
     assert len(ids) == 1
     burst = [
         ["+experiment=burst_survival", "mode.burst.survival_slots=3"],
+        ["+experiment=burst_survival", "mode.burst.survival_slots=3.0"],
         ["+experiment=scalability", "scenario=k3", "mode=burst"],
     ]
     assert len({job_identity(compose(point + ["algorithm=hicms"])) for point in burst} | ids) == 2

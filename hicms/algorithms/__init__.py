@@ -14,7 +14,7 @@ from typing import Any
 import torch
 from tensordict.nn import TensorDictModuleBase
 
-from hicms.config import ConfigError, build, to_container
+from hicms.config import ConfigError, build, integer_key, to_container
 
 LEARNED = ("hicms", "idms", "icms")
 RULE_BASED = ("ncms", "bts", "cgr")
@@ -59,7 +59,7 @@ def build_agent(cfg: Any, env) -> Agent:
         return Agent(name, CgrPolicy(env))
     from hicms.algorithms.rules import MaskedRulePolicy
 
-    generator = torch.Generator(device=env.device).manual_seed(int(cfg.seed))
+    generator = torch.Generator(device=env.device).manual_seed(integer_key(cfg, "seed", minimum=0))
     return Agent(name, MaskedRulePolicy(env.stages(), cfg.algorithm.rule, generator))
 
 

@@ -24,7 +24,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Binary, Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from hicms.config import ConfigError, EnvSetup, compose, env_setup, plan_config
+from hicms.config import ConfigError, EnvSetup, compose, env_setup, integer_key, plan_config
 from hicms.env import dynamics, structures
 from hicms.env.tables import StaticTables, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
@@ -583,7 +583,8 @@ def env_from_config(
     device = device or cfg.get("device", "cpu")
     if str(device).startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError(f"device={device!r}: CUDA is not available on this machine")
-    seed = int(cfg.get("seed", 0)) if seed is None else seed
+    if seed is None:
+        seed = integer_key(cfg, "seed", minimum=0) if "seed" in cfg else 0
     return CmsEnv(
         plan,
         setup,
