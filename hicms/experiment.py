@@ -168,15 +168,20 @@ def job_identity(cfg: Any) -> str:
             node = node.get(part, {}) if isinstance(node, dict) else {}
         if isinstance(node, dict):
             node.pop(last, None)
-    stride = OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None)
-    stride = ExperimentConfig.eval_seed_stride if stride is None else int(stride)
     container = _canonical(container)
-    container["effective_eval_seed"] = (
-        integer_key(cfg, "eval.seed", minimum=0) + integer_key(cfg, "seed", minimum=0) * stride
-    )
+    container["effective_eval_seed"] = effective_eval_seed(cfg)
     container["results_version"] = RESULTS_VERSION
     text = json.dumps(container, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def effective_eval_seed(cfg: Any) -> int:
+    """The first evaluation draw of a job: ``eval.seed + seed * experiment.eval_seed_stride``, so that each
+    training seed is evaluated on its own draws and the algorithms of one seed share them."""
+    stride = ExperimentConfig.eval_seed_stride
+    if OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None) is not None:
+        stride = integer_key(cfg, "experiment.eval_seed_stride", minimum=0)
+    return integer_key(cfg, "eval.seed", minimum=0) + integer_key(cfg, "seed", minimum=0) * stride
 
 
 def _canonical(node: Any) -> Any:
@@ -354,13 +359,11 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
     }
     try:
         record.update(point_of(cfg))
-        exp = experiment_config(cfg)
+        experiment_config(cfg)  # the experiment section is checked before any work
         name = check_algorithm(cfg)
-        eval_seed = (
-            integer_key(cfg, "eval.seed", minimum=0)
-            + integer_key(cfg, "seed", minimum=0) * exp.eval_seed_stride
+        cfg = OmegaConf.merge(
+            cfg, {"eval": {"seed": effective_eval_seed(cfg)}, "train": {"out_dir": str(job_dir)}}
         )
-        cfg = OmegaConf.merge(cfg, {"eval": {"seed": eval_seed}, "train": {"out_dir": str(job_dir)}})
         if name in LEARNED:
             summary = train(cfg)
             evaluation, history, train_s = summary["eval"], summary["history"], summary["train_s"]
