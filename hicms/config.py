@@ -502,6 +502,7 @@ class BurstConfig:
     enabled: bool = False
     share: float = 0.0
     rate_per_sat_slot: float | None = None
+    rate_on_top: bool = False
     survival_slots: int = 3
     volume_gbit: float = 1.0
 

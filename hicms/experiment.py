@@ -152,22 +152,27 @@ RESULTS_VERSION = 1
 # configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, and
 # the experiment's own labels (its evaluation seed stride enters through the effective evaluation seed)
 NOT_IDENTITY = ("train.resume", "train.reuse_from", "train.out_dir", "train.progress", "logger", "experiment")
+# keys added after results were archived, with the value that reproduces the earlier behaviour: at that value
+# a key is left out of the identity, so archived jobs keep theirs (and are reused) and a job that sets it
+# otherwise is a new job
+IDENTITY_DEFAULTS = {"mode.burst.rate_on_top": False}
 
 
 def job_identity(cfg: Any) -> str:
-    """A digest of everything that decides a job's result: the configuration without ``NOT_IDENTITY``, the
-    effective evaluation seed and ``RESULTS_VERSION``. Two jobs of different sweeps or experiments with the
-    same identity have the same result (training and evaluation are deterministic), so one can stand for the
+    """A digest of everything that decides a job's result: the configuration without ``NOT_IDENTITY`` (and
+    without ``IDENTITY_DEFAULTS`` keys at their default), the effective evaluation seed and
+    ``RESULTS_VERSION``. Two jobs of different sweeps or experiments with the same identity have the same result (training and evaluation are deterministic), so one can stand for the
     other. Interpolations are kept as written (their values follow from the rest, and some cannot resolve:
     a rule-based algorithm has no ``algorithm.episodes``), as in a job's saved .hydra/config.yaml."""
     container = OmegaConf.to_container(cfg, resolve=False)
-    for key in NOT_IDENTITY:
+    for key in (*NOT_IDENTITY, *IDENTITY_DEFAULTS):
         *parents, last = key.split(".")
         node = container
         for part in parents:
             node = node.get(part, {}) if isinstance(node, dict) else {}
-        if isinstance(node, dict):
-            node.pop(last, None)
+        if isinstance(node, dict) and last in node:
+            if key not in IDENTITY_DEFAULTS or node[last] == IDENTITY_DEFAULTS[key]:
+                node.pop(last)
     container = _canonical(container)
     container["effective_eval_seed"] = effective_eval_seed(cfg)
     container["results_version"] = RESULTS_VERSION

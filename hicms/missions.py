@@ -52,24 +52,33 @@ class MissionClass:
 def mission_classes(
     domains: list[DomainConfig], n_slots: int, gen: MissionGenConfig, burst: BurstConfig
 ) -> list[MissionClass]:
-    """Common missions per domain and, in Mode 2, burst CMs that keep Mode 1's total (MODEL.md section 7)."""
+    """Common missions per domain and, in Mode 2, burst CMs (MODEL.md section 7). Burst CMs replace common ones,
+    so Mode 2 keeps Mode 1's total; only ``burst.rate_on_top`` adds an explicit rate's burst CMs on top of the
+    common CMs that ``burst.share`` leaves, so the total grows with the rate (the burst-rate figure's reading,
+    docs/model.md). Without a rate the share's bursts are the rate's, and the two readings agree."""
     priority = mission_priorities(gen.priority)
     classes = []
     for k, dom in enumerate(domains):
         n_sats = dom.constellation.n_sats
         total = dom.missions.common_total
         burst_total = 0.0
+        common = float(total)
         if burst.enabled and dom.mission_type == "CM":
-            if burst.rate_per_sat_slot is not None:
+            if burst.rate_per_sat_slot is None:
+                burst_total = burst.share * total
+                common = total - burst_total
+            elif burst.rate_on_top:
+                burst_total = burst.rate_per_sat_slot * n_sats * n_slots
+                common = (1.0 - burst.share) * total
+            else:
                 burst_total = burst.rate_per_sat_slot * n_sats * n_slots
                 if burst_total > total:
                     raise ConfigError(
                         f"mode.burst.rate_per_sat_slot={burst.rate_per_sat_slot}: {burst_total:.0f} burst missions "
-                        f"exceed domain {dom.name}'s {total} missions, and Mode 2 keeps Mode 1's total"
+                        f"exceed domain {dom.name}'s {total} missions, and Mode 2 keeps Mode 1's total "
+                        "(mode.burst.rate_on_top=true adds them on top instead)"
                     )
-            else:
-                burst_total = burst.share * total
-        common = total - burst_total
+                common = total - burst_total
         classes.append(
             MissionClass(
                 k,

@@ -19,6 +19,7 @@ from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from omegaconf import OmegaConf
 from scipy import stats
 
 from hicms import experiment
@@ -216,6 +217,42 @@ def test_the_default_point_of_different_sweeps_is_one_job():
         job_identity(compose(["+experiment=sgl_rate", "sgl.fixed_rate_mbps=60.5", "algorithm=hicms"]))
         not in ids
     )
+
+
+def _cm_totals(overrides: list[str]) -> list[tuple[bool, int]]:
+    """(burst, exact total) of D1's mission classes in the default K = 3 scenario (66 CM satellites, 216 slots)."""
+    cfg = compose(overrides)
+    setup, plan = env_setup(cfg), plan_config(cfg)
+    classes = mission_classes(
+        list(plan.scenario.domains.values()), plan.time.n_slots, setup.missions, setup.mode.burst
+    )
+    return [(c.burst, c.total) for c in classes if c.domain == 0]
+
+
+def test_burst_cms_replace_common_ones_unless_the_rate_comes_on_top():
+    """Mode 2 keeps Mode 1's 10560 CMs: 30 % as bursts, or an explicit rate's 0.05 x 66 x 216 = 712.8 taken
+    out of them; the burst-rate sweep adds the rate's bursts to the 7392 common CMs that the share leaves."""
+    assert _cm_totals(["mode=burst"]) == [(False, 7392), (True, 3168)]
+    assert _cm_totals(["mode=burst", "mode.burst.rate_per_sat_slot=0.05"]) == [(False, 9847), (True, 713)]
+    on_top = ["mode=burst", "mode.burst.rate_per_sat_slot=0.05", "mode.burst.rate_on_top=true"]
+    assert _cm_totals(on_top) == [(False, 7392), (True, 713)]
+    assert _cm_totals(["+experiment=burst_rate", "mode.burst.rate_per_sat_slot=0.05"]) == [
+        (False, 7392),
+        (True, 713),
+    ]
+    # without a rate the share's bursts are the rate's: on top of what the share leaves is Mode 2 itself
+    assert _cm_totals(["mode=burst", "mode.burst.rate_on_top=true"]) == [(False, 7392), (True, 3168)]
+
+
+def test_a_key_added_at_its_old_behaviour_keeps_archived_identities():
+    """Jobs archived before ``mode.burst.rate_on_top`` existed saved configs without it: at false it is left
+    out of the identity, so they are still found; at true it is another job."""
+    cfg = compose(["+experiment=burst_survival", "algorithm=hicms"])
+    older = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
+    del older.mode.burst["rate_on_top"]
+    assert job_identity(cfg) == job_identity(older)
+    rate = ["mode=burst", "mode.burst.rate_per_sat_slot=0.05", "algorithm=hicms"]
+    assert job_identity(compose(rate)) != job_identity(compose(rate + ["mode.burst.rate_on_top=true"]))
 
 
 def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_path, capsys):

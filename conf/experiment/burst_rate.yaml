@@ -14,6 +14,11 @@ experiment:
   plots:
     cms_gain: [hicms, idms, ncms]
     cross_domain: [hicms, icms, bts]
+mode:
+  burst:
+    # burst CMs come on top of the common CMs (70 % of Mode 1's, as in Mode 2), so the total grows with the
+    # rate as the paper's totals do, and the sweep meets the Mode 2 default at 0.222 (docs/model.md)
+    rate_on_top: true
 train:
   # a sweep's log should not fill with progress bars
   progress: false
@@ -27,8 +32,8 @@ hydra:
   sweeper:
     params:
       algorithm: hicms,idms,ncms,icms,bts
-      # the paper gives no rates; D1's CMs arrive at 10560 / (66 x 216) = 0.74 per satellite and slot and
-      # Mode 2 keeps that total, so the rate must stay below it. 0.05 (a few bursts) .. 0.5 (two thirds of
-      # all CMs), with our Mode 2 default (30 % of CMs = 0.22) inside the range
+      # the paper gives no rates; D1's CMs arrive at 10560 / (66 x 216) = 0.74 per satellite and slot, and
+      # Mode 2's 30 % of them are 0.222. 0.05 (713 burst CMs on the 7392 common ones) .. 0.5 (7128 on 7392,
+      # 1.37 x Mode 1's load), with the Mode 2 default inside the range
       mode.burst.rate_per_sat_slot: 0.05,0.1,0.2,0.3,0.4,0.5
       seed: 0,1,2

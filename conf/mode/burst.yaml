@@ -5,5 +5,6 @@ burst:
   # 30 % of CMs arrive as bursts: the paper does not state its split; see docs/model.md
   share: 0.3
   rate_per_sat_slot: null
+  rate_on_top: false
   survival_slots: 3
   volume_gbit: 1.0
