@@ -161,9 +161,10 @@ IDENTITY_DEFAULTS = {"mode.burst.rate_on_top": False}
 def job_identity(cfg: Any) -> str:
     """A digest of everything that decides a job's result: the configuration without ``NOT_IDENTITY`` (and
     without ``IDENTITY_DEFAULTS`` keys at their default), the effective evaluation seed and
-    ``RESULTS_VERSION``. Two jobs of different sweeps or experiments with the same identity have the same result (training and evaluation are deterministic), so one can stand for the
-    other. Interpolations are kept as written (their values follow from the rest, and some cannot resolve:
-    a rule-based algorithm has no ``algorithm.episodes``), as in a job's saved .hydra/config.yaml."""
+    ``RESULTS_VERSION``. Two jobs of different sweeps or experiments with the same identity have the same
+    result (training and evaluation are deterministic), so one can stand for the other. Interpolations are
+    kept as written (their values follow from the rest, and some cannot resolve: a rule-based algorithm has
+    no ``algorithm.episodes``), as in a job's saved .hydra/config.yaml."""
     container = OmegaConf.to_container(cfg, resolve=False)
     for key in (*NOT_IDENTITY, *IDENTITY_DEFAULTS):
         *parents, last = key.split(".")

@@ -61,24 +61,20 @@ def mission_classes(
     for k, dom in enumerate(domains):
         n_sats = dom.constellation.n_sats
         total = dom.missions.common_total
-        burst_total = 0.0
-        common = float(total)
+        burst_total = replaced = 0.0  # burst CMs, and the common CMs they take the place of
         if burst.enabled and dom.mission_type == "CM":
-            if burst.rate_per_sat_slot is None:
-                burst_total = burst.share * total
-                common = total - burst_total
-            elif burst.rate_on_top:
+            burst_total = replaced = burst.share * total
+            if burst.rate_per_sat_slot is not None:
                 burst_total = burst.rate_per_sat_slot * n_sats * n_slots
-                common = (1.0 - burst.share) * total
-            else:
-                burst_total = burst.rate_per_sat_slot * n_sats * n_slots
-                if burst_total > total:
-                    raise ConfigError(
-                        f"mode.burst.rate_per_sat_slot={burst.rate_per_sat_slot}: {burst_total:.0f} burst missions "
-                        f"exceed domain {dom.name}'s {total} missions, and Mode 2 keeps Mode 1's total "
-                        "(mode.burst.rate_on_top=true adds them on top instead)"
-                    )
-                common = total - burst_total
+                if not burst.rate_on_top:
+                    replaced = burst_total
+                    if burst_total > total:
+                        raise ConfigError(
+                            f"mode.burst.rate_per_sat_slot={burst.rate_per_sat_slot}: {burst_total:.0f} burst "
+                            f"missions exceed domain {dom.name}'s {total} missions, and Mode 2 keeps Mode 1's "
+                            "total (mode.burst.rate_on_top=true adds them on top instead)"
+                        )
+        common = total - replaced
         classes.append(
             MissionClass(
                 k,
