@@ -49,8 +49,11 @@ OK, FAILED, NO_RESULT, UNREADABLE, NOT_STARTED = (
 TAIL_SHARE = 0.1
 # Mode 1 before Mode 2 wherever modes are listed
 _MODE_ORDER = {"common": 0, "burst": 1}
-# overrides that make no other sweep point: the seed, resuming, progress bars, checkpoint cadence, loggers
-_NOT_POINT = re.compile(r"^(seed|train\.(resume|progress|checkpoint_every)|logger(\..*)?)$")
+# overrides that make no other sweep point: the seed, and what cannot change a result (resuming, taking
+# results from an archive, where and how a job logs, checkpoint cadence; hicms.experiment.NOT_IDENTITY)
+_NOT_POINT = re.compile(
+    r"^(seed|train\.(resume|reuse_from|out_dir|progress|checkpoint_every)|logger(\..*)?)$"
+)
 # overrides that do not change the problem an upper bound is computed for
 _NOT_PROBLEM = re.compile(
     r"^(experiment|algorithm|seed|scenario|mode|train|eval|logger|device|checkpoint|bound|hydra)(\.|$)"

@@ -604,9 +604,15 @@ def test_a_rerun_of_a_failed_point_completes_its_cell(tmp_path):
             [10],
             status="failed" if seed else "ok",
         )
-    for seed in (1, 2):  # rerun elsewhere, resuming: still the same sweep point
+    for seed in (1, 2):  # rerun elsewhere, resuming, reusing an archive: still the same sweep point
         fake_job(
-            runs / "rerun" / f"a{seed}", "sgl_rate", "hicms", seed, 20, [10], extra=("train.resume=true",)
+            runs / "rerun" / f"a{seed}",
+            "sgl_rate",
+            "hicms",
+            seed,
+            20,
+            [10],
+            extra=("train.resume=true", f"train.reuse_from={tmp_path / 'archive'}"),
         )
     summary = make_report(runs, tmp_path / "report")
     assert summary["problems"] == []
