@@ -34,7 +34,15 @@ from omegaconf import OmegaConf
 
 from hicms.algorithms import ALGORITHMS
 from hicms.config import CONF_DIR, ConfigError
-from hicms.experiment import EPISODE_X, RESULT_FILE, code_commit, experiment_names, metric_value, pending_jobs
+from hicms.experiment import (
+    EPISODE_X,
+    NOT_IDENTITY,
+    RESULT_FILE,
+    code_commit,
+    experiment_names,
+    metric_value,
+    pending_jobs,
+)
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
 from hicms.stats import mean_ci95
 
@@ -49,10 +57,13 @@ OK, FAILED, NO_RESULT, UNREADABLE, NOT_STARTED = (
 TAIL_SHARE = 0.1
 # Mode 1 before Mode 2 wherever modes are listed
 _MODE_ORDER = {"common": 0, "burst": 1}
-# overrides that make no other sweep point: the seed, and what cannot change a result (resuming, taking
-# results from an archive, where and how a job logs, checkpoint cadence; hicms.experiment.NOT_IDENTITY)
+# overrides that make no other sweep point: the seed, checkpoint cadence, and the keys that cannot change a
+# result (hicms.experiment.NOT_IDENTITY: resuming, the archive to reuse, where and how a job logs), but not the
+# experiment's own keys, whose evaluation seed stride does change one
 _NOT_POINT = re.compile(
-    r"^(seed|train\.(resume|reuse_from|out_dir|progress|checkpoint_every)|logger(\..*)?)$"
+    r"^(seed|train\.checkpoint_every|"
+    + "|".join(re.escape(key) for key in NOT_IDENTITY if key != "experiment")
+    + r")(\..*)?$"
 )
 # overrides that do not change the problem an upper bound is computed for
 _NOT_PROBLEM = re.compile(
