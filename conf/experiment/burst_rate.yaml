@@ -34,6 +34,6 @@ hydra:
       algorithm: hicms,idms,ncms,icms,bts
       # the paper gives no rates; D1's CMs arrive at 10560 / (66 x 216) = 0.74 per satellite and slot, and
       # Mode 2's 30 % of them are 0.222. 0.05 (713 burst CMs on the 7392 common ones) .. 0.5 (7128 on 7392,
-      # 1.37 x Mode 1's load), with the Mode 2 default inside the range
+      # 1.37 x D1's Mode 1 load), with the Mode 2 default inside the range
       mode.burst.rate_per_sat_slot: 0.05,0.1,0.2,0.3,0.4,0.5
       seed: 0,1,2
