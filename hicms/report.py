@@ -1,6 +1,6 @@
 """The report of experiment sweeps: PNG plots, markdown and CSV tables, the paper's table beside ours.
 
-    python -m hicms.report outputs/reproduce --out outputs/report [--check]
+    python -m hicms.report outputs/reproduce --out outputs/report [--check] [--metric FIELD ...]
 
 RUNS_DIR holds job folders of ``python -m hicms.experiment`` at any depth (each with result.json and
 .hydra/overrides.yaml; sweep folders also hold multirun.yaml). Jobs are grouped by experiment into cells: one
@@ -451,6 +451,19 @@ def seed_value(job: Job, metric: str) -> float:
     return sum(metric_value(e, metric) for e in episodes) / len(episodes)
 
 
+def has_metric(cell: Cell, metric: str) -> bool:
+    """True when every finished seed of the cell recorded ``metric`` (a per-domain path may name a domain
+    that another scenario of the experiment lacks)."""
+    if metric == "train_tail" or not cell.runs:
+        return True
+    try:
+        for job in cell.runs.values():
+            metric_value(job.result["episodes"][0], metric)
+    except (KeyError, IndexError, TypeError, ValueError):
+        return False
+    return True
+
+
 def cell_stat(cell: Cell, metric: str) -> Stat:
     values = [seed_value(cell.runs[s], metric) for s in sorted(cell.runs)]
     n, expected = len(values), len(cell.expected)
@@ -593,11 +606,17 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def experiment_tables(exp: Experiment, cells: list[Cell]) -> tuple[str, list[dict[str, Any]]]:
-    """Markdown (one table per metric: rows panel and x, columns series) and CSV rows of every cell."""
+def experiment_tables(
+    exp: Experiment, cells: list[Cell], extra_metrics: tuple[str, ...] = ()
+) -> tuple[str, list[dict[str, Any]]]:
+    """Markdown (one table per metric: rows panel and x, columns series) and CSV rows of every cell; the
+    experiment's metrics, then each of ``extra_metrics`` that some cell recorded."""
     series = _series_order(cells)
     places = _places(cells)
     metrics = (["train_tail"] if exp.curve else []) + exp.metrics
+    metrics += [
+        m for m in extra_metrics if m not in metrics and any(c.runs and has_metric(c, m) for c in cells)
+    ]
     has_panel = any(c.panel is not None for c in cells)
     text, rows = [], []
     for metric in metrics:
@@ -614,7 +633,7 @@ def experiment_tables(exp: Experiment, cells: list[Cell]) -> tuple[str, list[dic
                 cell = next(
                     (c for c in cells if c.series == s and _same(c.panel, panel) and _same(c.x, x)), None
                 )
-                if cell is None:
+                if cell is None or not has_metric(cell, metric):
                     line.append("")
                     continue
                 stat = cell_stat(cell, metric)
@@ -892,12 +911,23 @@ def _runs_root(runs_dir: str | Path) -> Path:
     return root
 
 
-def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str, Any]:
-    """Write report.md, one PNG per plot and CSV tables into ``out``; returns the files and the problems."""
+def make_report(
+    runs_dir: str | Path, out: str | Path | None = None, metrics: tuple[str, ...] | list[str] = ()
+) -> dict[str, Any]:
+    """Write report.md, one PNG per plot and CSV tables into ``out``; returns the files and the problems.
+    ``metrics`` adds tables of evaluation-episode fields beyond each experiment's own ``experiment.metrics``
+    (such as ``per_domain.D2.completed``) wherever the runs recorded them."""
     root = _runs_root(runs_dir)
+    experiments = build_experiments(gather(root))
+    metrics = tuple(metrics)
+    for metric in metrics:
+        if not any(c.runs and has_metric(c, metric) for e in experiments for c in e.cells):
+            raise ValueError(
+                f"metric {metric!r}: no finished run under {runs_dir} recorded it (an evaluation episode's "
+                "field, such as completed, or a path such as per_domain.D2.completed)"
+            )
     out = Path(out) if out is not None else root / "report"
     out.mkdir(parents=True, exist_ok=True)
-    experiments = build_experiments(gather(root))
     bounds = gather_bounds(root)
     lines = [
         f"# hicms experiment report\n\nRuns: `{root}` ({len(experiments)} experiments); report written "
@@ -925,7 +955,7 @@ def make_report(runs_dir: str | Path, out: str | Path | None = None) -> dict[str
             )
             files["png"].append(f"{stem}.png")
             lines.append(f"![{stem}]({stem}.png)\n")
-        tables = [(exp.name, experiment_tables(exp, cells))]
+        tables = [(exp.name, experiment_tables(exp, cells, metrics))]
         if exp.name == "scalability":
             tables.append(("scalability_vs_paper", paper_comparison(cells)))
         tables.append((f"{exp.name}_bound", bound_table(exp, bounds)))
@@ -1028,6 +1058,14 @@ def main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="a Hydra override of every sweep, for --pending (make reproduce: eval.episodes=5)",
     )
+    parser.add_argument(
+        "--metric",
+        action="append",
+        default=[],
+        metavar="FIELD",
+        help="also tabulate this evaluation-episode field for every experiment whose runs recorded it, "
+        "e.g. per_domain.D2.completed (repeatable)",
+    )
     args = parser.parse_args(argv)
     if args.pending is not None:
         try:
@@ -1042,8 +1080,8 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(str(err))
         return 0
     try:
-        summary = make_report(args.runs_dir, args.out)
-    except FileNotFoundError as err:
+        summary = make_report(args.runs_dir, args.out, args.metric)
+    except (FileNotFoundError, ValueError) as err:
         parser.error(str(err))
     found = ", ".join(summary["experiments"]) or "no experiments found"
     print(f"report: {summary['report']} ({found})")

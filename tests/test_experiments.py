@@ -454,9 +454,10 @@ def fake_job(
     mode="common",
     x_override=None,
     extra=(),
+    per_domain=None,
 ):
     """A job folder as hicms.experiment leaves it, with known numbers (``completed`` per evaluation
-    episode); status None leaves a folder without result.json."""
+    episode, ``per_domain`` in each episode when given); status None leaves a folder without result.json."""
     x_override = x_override or f"sgl.fixed_rate_mbps={x}"
     overrides = [f"algorithm={algorithm}", x_override, f"seed={seed}", f"+experiment={experiment}", *extra]
     (folder / ".hydra").mkdir(parents=True)
@@ -471,6 +472,7 @@ def fake_job(
             "completed_burst": 0,
             "mcr": c / 100.0,
             "generated": 100,
+            **({"per_domain": per_domain} if per_domain is not None else {}),
         }
         for i, c in enumerate(completed)
     ]
@@ -520,6 +522,32 @@ def test_report_recomputes_means_and_t_intervals(tmp_path):
     assert float(rows[("ncms", "completed")]["ci95"]) == 0.0
     text = (tmp_path / "report" / "report.md").read_text()
     assert f"| 20 | {mean:.0f} ± {half:.0f} | 70 ± 0 |" in text
+
+
+def test_extra_metrics_are_tabulated_where_the_runs_recorded_them(tmp_path, capsys):
+    runs = tmp_path / "runs"
+    for seed in range(3):
+        fake_job(
+            runs / "sweep" / f"h{seed}",
+            "sgl_rate",
+            "hicms",
+            seed,
+            20,
+            [10],
+            per_domain={"D2": {"completed": 4 + 2 * seed}},
+        )
+        fake_job(runs / "sweep" / f"n{seed}", "sgl_rate", "ncms", seed, 20, [7])
+    make_report(runs, tmp_path / "report", ["per_domain.D2.completed"])
+    rows = [
+        r for r in read_csv(tmp_path / "report" / "sgl_rate.csv") if r["metric"] == "per_domain.D2.completed"
+    ]
+    assert [(r["series"], float(r["mean"])) for r in rows] == [("hicms", 6.0)]
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "**per_domain.D2.completed**" in text and "| 20 | 6.00 ± 4.97 |  |" in text
+    # a field no run recorded is named, not tabulated as blanks
+    with pytest.raises(SystemExit):
+        report_main([str(runs), "--out", str(tmp_path / "r2"), "--metric", "per_domain.D9.completed"])
+    assert "'per_domain.D9.completed'" in capsys.readouterr().err
 
 
 def test_sweeps_linked_into_the_runs_folder_are_reported(tmp_path):
