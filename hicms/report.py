@@ -923,8 +923,8 @@ def make_report(
     for metric in metrics:
         if not any(c.runs and has_metric(c, metric) for e in experiments for c in e.cells):
             raise ValueError(
-                f"metric {metric!r}: no finished run under {runs_dir} recorded it (an evaluation episode's "
-                "field, such as completed, or a path such as per_domain.D2.completed)"
+                f"metric {metric!r}: no finished run under {runs_dir} recorded it as a number (an "
+                "evaluation episode's field, such as completed, or a path such as per_domain.D2.completed)"
             )
     out = Path(out) if out is not None else root / "report"
     out.mkdir(parents=True, exist_ok=True)
