@@ -464,6 +464,11 @@ def has_metric(cell: Cell, metric: str) -> bool:
     return True
 
 
+def recorded_anywhere(cells: list[Cell], metric: str) -> bool:
+    """True when some cell has finished seeds that recorded ``metric``."""
+    return any(c.runs and has_metric(c, metric) for c in cells)
+
+
 def cell_stat(cell: Cell, metric: str) -> Stat:
     values = [seed_value(cell.runs[s], metric) for s in sorted(cell.runs)]
     n, expected = len(values), len(cell.expected)
@@ -614,9 +619,8 @@ def experiment_tables(
     series = _series_order(cells)
     places = _places(cells)
     metrics = (["train_tail"] if exp.curve else []) + exp.metrics
-    metrics += [
-        m for m in extra_metrics if m not in metrics and any(c.runs and has_metric(c, m) for c in cells)
-    ]
+    extra = [m for m in extra_metrics if m not in metrics and recorded_anywhere(cells, m)]
+    metrics += extra
     has_panel = any(c.panel is not None for c in cells)
     text, rows = [], []
     for metric in metrics:
@@ -633,7 +637,9 @@ def experiment_tables(
                 cell = next(
                     (c for c in cells if c.series == s and _same(c.panel, panel) and _same(c.x, x)), None
                 )
-                if cell is None or not has_metric(cell, metric):
+                # an extra metric may be missing where the scenario lacks its domain; the experiment's own
+                # metrics every job records (hicms.experiment.experiment_config checks their domains)
+                if cell is None or (metric in extra and not has_metric(cell, metric)):
                     line.append("")
                     continue
                 stat = cell_stat(cell, metric)
@@ -921,7 +927,7 @@ def make_report(
     experiments = build_experiments(gather(root))
     metrics = tuple(metrics)
     for metric in metrics:
-        if not any(c.runs and has_metric(c, metric) for e in experiments for c in e.cells):
+        if not any(recorded_anywhere(e.cells, metric) for e in experiments):
             raise ValueError(
                 f"metric {metric!r}: no finished run under {runs_dir} recorded it as a number (an "
                 "evaluation episode's field, such as completed, or a path such as per_domain.D2.completed)"
