@@ -447,8 +447,17 @@ def seed_value(job: Job, metric: str) -> float:
             return math.nan
         tail = history[-max(1, math.ceil(TAIL_SHARE * len(history))) :]
         return sum(tail) / len(tail)
-    episodes = job.result["episodes"]
-    return sum(metric_value(e, metric) for e in episodes) / len(episodes)
+    episodes = job.result.get("episodes") or []
+    try:
+        values = [metric_value(e, metric) for e in episodes]
+    except (KeyError, TypeError, ValueError) as err:
+        # a finished job records every metric of its experiment: a missing one is a corrupt result.json
+        raise ValueError(
+            f"job {job.name!r}: result.json has no number for metric {metric!r} ({type(err).__name__}: {err})"
+        ) from None
+    if not values:
+        raise ValueError(f"job {job.name!r}: result.json has no evaluation episodes")
+    return sum(values) / len(values)
 
 
 def has_metric(cell: Cell, metric: str) -> bool:
@@ -622,17 +631,20 @@ def experiment_tables(
     extra = [m for m in extra_metrics if m not in metrics and recorded_anywhere(cells, m)]
     metrics += extra
     has_panel = any(c.panel is not None for c in cells)
+    keys = ([exp.spec.get("panel") or "panel"] if has_panel else []) + (
+        [] if exp.curve else [exp.spec.get("x") or "x"]
+    )
+
+    def row_key(panel, x) -> list[str]:
+        return ([str(panel)] if has_panel else []) + ([] if exp.curve else [str(x)])
+
     text, rows = [], []
     for metric in metrics:
         label = f"training MCR, last {TAIL_SHARE:.0%} of episodes" if metric == "train_tail" else metric
-        head = (
-            ([exp.spec.get("panel") or "panel"] if has_panel else [])
-            + ([] if exp.curve else [exp.spec.get("x") or "x"])
-            + series
-        )
+        head = keys + series
         body = []
         for panel, x in places:
-            line = ([str(panel)] if has_panel else []) + ([] if exp.curve else [str(x)])
+            line = row_key(panel, x)
             for s in series:
                 cell = next(
                     (c for c in cells if c.series == s and _same(c.panel, panel) and _same(c.x, x)), None
@@ -661,7 +673,33 @@ def experiment_tables(
                 )
             body.append(line)
         text.append(f"**{label}** (mean ± 95 % CI over seeds)\n\n" + markdown_table(head, body))
+        if metric in exp.metrics and (ratios := ratio_table(cells, metric, places, keys, row_key)):
+            text.append(f"**{label}: HICMS / baseline** (ratio of the means over seeds)\n\n" + ratios)
     return "\n\n".join(text), rows
+
+
+def ratio_table(
+    cells: list[Cell], metric: str, places: list[tuple[Any, Any]], keys: list[str], row_key
+) -> str:
+    """HICMS's mean over each other series' at every place (the paper's claims are such ratios); empty
+    without a plain HICMS series beside another, a dash where either cell is incomplete or zero.
+    ``keys`` heads the columns that ``row_key(panel, x)`` fills, as in the metric's own table."""
+    series = _series_order(cells)
+    if HICMS_SERIES not in series or len(series) < 2:
+        return ""
+    others = [s for s in series if s != HICMS_SERIES]
+    body = []
+    for panel, x in places:
+        at = {c.series: cell_stat(c, metric).mean for c in cells if _same(c.panel, panel) and _same(c.x, x)}
+        ours = at.get(HICMS_SERIES)
+        body.append(
+            row_key(panel, x)
+            + [_ratio(ours / at[s] if ours is not None and at.get(s) else None) for s in others]
+        )
+    return markdown_table(keys + others, body)
+
+
+HICMS_SERIES = "hicms"
 
 
 def _n_domains(cell: Cell) -> int | None:

@@ -522,6 +522,9 @@ def test_report_recomputes_means_and_t_intervals(tmp_path):
     assert float(rows[("ncms", "completed")]["ci95"]) == 0.0
     text = (tmp_path / "report" / "report.md").read_text()
     assert f"| 20 | {mean:.0f} ± {half:.0f} | 70 ± 0 |" in text
+    # beside each metric's table, HICMS over every baseline: (46 / 3) / 70
+    ratios = text.split("**completed: HICMS / baseline**")[1].split("**")[0]
+    assert "| sgl.fixed_rate_mbps | ncms |" in ratios and "| 20 | 0.219 |" in ratios
 
 
 def test_extra_metrics_are_tabulated_where_the_runs_recorded_them(tmp_path, capsys):
@@ -548,6 +551,22 @@ def test_extra_metrics_are_tabulated_where_the_runs_recorded_them(tmp_path, caps
     with pytest.raises(SystemExit):
         report_main([str(runs), "--out", str(tmp_path / "r2"), "--metric", "per_domain.D9.completed"])
     assert "'per_domain.D9.completed'" in capsys.readouterr().err
+
+
+def test_a_finished_run_missing_one_of_its_metrics_is_named(tmp_path, capsys):
+    """Every job records its experiment's metrics, so a result.json without one is corrupt: the report names
+    the job and the metric instead of a bare KeyError or an average over the rest."""
+    runs = tmp_path / "runs"
+    for seed in range(3):
+        fake_job(runs / "sweep" / f"h{seed}", "sgl_rate", "hicms", seed, 20, [10])
+    corrupt = runs / "sweep" / "h1" / "result.json"
+    record = json.loads(corrupt.read_text())
+    del record["episodes"][0]["mcr"]
+    corrupt.write_text(json.dumps(record))
+    with pytest.raises(SystemExit):
+        report_main([str(runs), "--out", str(tmp_path / "report")])
+    err = capsys.readouterr().err
+    assert "sweep/h1" in err and "'mcr'" in err
 
 
 def test_sweeps_linked_into_the_runs_folder_are_reported(tmp_path):
