@@ -13,7 +13,6 @@ hicms.report`` reads these files.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import subprocess
@@ -227,11 +226,17 @@ def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
     return record if _identity_of(result_path, record) == identity else None
 
 
-@functools.lru_cache(maxsize=4)
+# a plain dict, not functools.lru_cache: the joblib launcher pickles the task of ``python -m hicms.experiment``
+# by value, and a cache wrapper would be pickled by reference to ``__main__``, which its workers cannot resolve
+_ARCHIVE_INDEXES: dict[Path, dict[str, Path]] = {}
+
+
 def _archive_index(folder: Path) -> dict[str, Path]:
     """Identity -> path of every finished result under ``folder`` (the first in path order), read once per
     process: a sweep's jobs all look up the same archive, and identifying a result without a recorded
     identity means hashing its saved config (about 1.4 s for the ~100 results of docs/runs)."""
+    if folder in _ARCHIVE_INDEXES:
+        return _ARCHIVE_INDEXES[folder]
     index: dict[str, Path] = {}
     for path in sorted(folder.rglob(RESULT_FILE)):
         try:
@@ -242,6 +247,7 @@ def _archive_index(folder: Path) -> dict[str, Path]:
             identity = _identity_of(path, record)
             if identity is not None:
                 index.setdefault(identity, path)
+    _ARCHIVE_INDEXES[folder] = index
     return index
 
 

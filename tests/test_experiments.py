@@ -371,7 +371,8 @@ def test_paper_table_mode2_splits_add_up_but_for_the_papers_own_slip():
 # ------------------------------------------------------------------------------------------ end to end, tiny
 @pytest.fixture(scope="module")
 def tiny_runs(tmp_path_factory):
-    """One multirun through Hydra (2 jobs, basic launcher) and a direct job per point of POINTS."""
+    """One multirun through Hydra (2 jobs in parallel on the joblib launcher, whose workers unpickle the task)
+    and a direct job per point of POINTS."""
     root = tmp_path_factory.mktemp("runs")
     env = dict(os.environ, PYTHONPATH=str(REPO))
     cmd = [
@@ -383,6 +384,8 @@ def tiny_runs(tmp_path_factory):
         "algorithm=hicms,ncms",
         "sgl.fixed_rate_mbps=60",
         "seed=0",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
         *TINY,
     ]
     done = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
