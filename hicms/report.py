@@ -55,6 +55,8 @@ OK, FAILED, NO_RESULT, UNREADABLE, NOT_STARTED = (
 )
 # the training-curve summary of convergence tables: mean training MCR over this share of the last episodes
 TAIL_SHARE = 0.1
+# the series every ratio table divides by the others: the paper claims HICMS over each baseline
+HICMS_SERIES = "hicms"
 # Mode 1 before Mode 2 wherever modes are listed
 _MODE_ORDER = {"common": 0, "burst": 1}
 # overrides that make no other sweep point: the seed, checkpoint cadence, and the keys that cannot change a
@@ -673,18 +675,22 @@ def experiment_tables(
                 )
             body.append(line)
         text.append(f"**{label}** (mean ± 95 % CI over seeds)\n\n" + markdown_table(head, body))
-        if metric in exp.metrics and (ratios := ratio_table(cells, metric, places, keys, row_key)):
+        if metric in exp.metrics and (ratios := ratio_table(cells, metric, series, places, keys, row_key)):
             text.append(f"**{label}: HICMS / baseline** (ratio of the means over seeds)\n\n" + ratios)
     return "\n\n".join(text), rows
 
 
 def ratio_table(
-    cells: list[Cell], metric: str, places: list[tuple[Any, Any]], keys: list[str], row_key
+    cells: list[Cell],
+    metric: str,
+    series: list[str],
+    places: list[tuple[Any, Any]],
+    keys: list[str],
+    row_key,
 ) -> str:
     """HICMS's mean over each other series' at every place (the paper's claims are such ratios); empty
     without a plain HICMS series beside another, a dash where either cell is incomplete or zero.
     ``keys`` heads the columns that ``row_key(panel, x)`` fills, as in the metric's own table."""
-    series = _series_order(cells)
     if HICMS_SERIES not in series or len(series) < 2:
         return ""
     others = [s for s in series if s != HICMS_SERIES]
@@ -697,9 +703,6 @@ def ratio_table(
             + [_ratio(ours / at[s] if ours is not None and at.get(s) else None) for s in others]
         )
     return markdown_table(keys + others, body)
-
-
-HICMS_SERIES = "hicms"
 
 
 def _n_domains(cell: Cell) -> int | None:
