@@ -465,12 +465,10 @@ def seed_value(job: Job, metric: str) -> float:
 def has_metric(cell: Cell, metric: str) -> bool:
     """True when every finished seed of the cell recorded ``metric`` (a per-domain path may name a domain
     that another scenario of the experiment lacks)."""
-    if metric == "train_tail" or not cell.runs:
-        return True
     try:
         for job in cell.runs.values():
-            metric_value(job.result["episodes"][0], metric)
-    except (KeyError, IndexError, TypeError, ValueError):
+            seed_value(job, metric)
+    except ValueError:
         return False
     return True
 
@@ -644,9 +642,10 @@ def experiment_tables(
     for metric in metrics:
         label = f"training MCR, last {TAIL_SHARE:.0%} of episodes" if metric == "train_tail" else metric
         head = keys + series
-        body = []
+        body, means = [], []
         for panel, x in places:
             line = row_key(panel, x)
+            means.append({})
             for s in series:
                 cell = next(
                     (c for c in cells if c.series == s and _same(c.panel, panel) and _same(c.x, x)), None
@@ -658,6 +657,7 @@ def experiment_tables(
                     continue
                 stat = cell_stat(cell, metric)
                 line.append(stat.text())
+                means[-1][s] = stat.mean
                 rows.append(
                     {
                         "experiment": exp.name,
@@ -675,33 +675,26 @@ def experiment_tables(
                 )
             body.append(line)
         text.append(f"**{label}** (mean ± 95 % CI over seeds)\n\n" + markdown_table(head, body))
-        if metric in exp.metrics and (ratios := ratio_table(cells, metric, series, places, keys, row_key)):
+        if metric in exp.metrics and (
+            ratios := ratio_table(series, keys, [row_key(*p) for p in places], means)
+        ):
             text.append(f"**{label}: HICMS / baseline** (ratio of the means over seeds)\n\n" + ratios)
     return "\n\n".join(text), rows
 
 
 def ratio_table(
-    cells: list[Cell],
-    metric: str,
-    series: list[str],
-    places: list[tuple[Any, Any]],
-    keys: list[str],
-    row_key,
+    series: list[str], keys: list[str], row_keys: list[list[str]], means: list[dict[str, float | None]]
 ) -> str:
-    """HICMS's mean over each other series' at every place (the paper's claims are such ratios); empty
-    without a plain HICMS series beside another, a dash where either cell is incomplete or zero.
-    ``keys`` heads the columns that ``row_key(panel, x)`` fills, as in the metric's own table."""
+    """HICMS's mean over each other series' at every place (the paper's claims are such ratios), from the
+    means of the metric's own table (``means[i]``: series -> mean at the place ``row_keys[i]`` names); empty
+    without a plain HICMS series beside another, a dash where either cell is missing, incomplete or zero."""
     if HICMS_SERIES not in series or len(series) < 2:
         return ""
     others = [s for s in series if s != HICMS_SERIES]
     body = []
-    for panel, x in places:
-        at = {c.series: cell_stat(c, metric).mean for c in cells if _same(c.panel, panel) and _same(c.x, x)}
+    for key, at in zip(row_keys, means, strict=True):
         ours = at.get(HICMS_SERIES)
-        body.append(
-            row_key(panel, x)
-            + [_ratio(ours / at[s] if ours is not None and at.get(s) else None) for s in others]
-        )
+        body.append(key + [_ratio(ours / at[s] if ours is not None and at.get(s) else None) for s in others])
     return markdown_table(keys + others, body)
 
 
