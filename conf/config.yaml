@@ -143,6 +143,9 @@ eval:
   deterministic: false
   # JSON output file; null = <run folder>/eval.json
   out: null
+  # sections in which a checkpoint's training may differ from this evaluation (cross-evaluation, recorded in
+  # the result), from mode, missions, resources, sgl, links, geometry, ground, time; [] = none
+  allow_changed: []
 
 # a checkpoint to evaluate (python -m hicms.evaluate ... checkpoint=PATH)
 checkpoint: null
@@ -197,6 +200,10 @@ experiment:
   eval_seed_stride: 100
 
 hydra:
+  # the run or sweep folder is checked (a folder, writable) before Hydra makes it
+  callbacks:
+    output_folders:
+      _target_: hicms.cli.OutputFolders
   run:
     dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}
   sweep:

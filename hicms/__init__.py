@@ -1,3 +1,5 @@
 """hicms: hierarchical multi-agent RL for cross-domain mission scheduling in multi-domain satellite networks."""
 
-__version__ = "0.1.0"
+from hicms.version import __version__
+
+__all__ = ["__version__"]

@@ -23,7 +23,6 @@ the coupling rows priced by y, plus every column's (or route's, via the pricing 
 
 from __future__ import annotations
 
-import json
 import math
 import resource
 import time
@@ -38,7 +37,9 @@ import scipy.sparse as sp
 import torch
 from omegaconf import DictConfig
 
-from hicms.config import ConfigError, build, integer_key, require, to_container
+from hicms.atomic import write_json
+from hicms.cli import hydra_task
+from hicms.config import ConfigError, build, require, to_container
 from hicms.contact_graph import earliest_delivery, one_intra_op_thread
 from hicms.env.tables import StaticTables
 from hicms.missions import MissionClass
@@ -809,15 +810,19 @@ def bound_config(cfg: Any) -> BoundConfig:
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+@hydra_task
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
     from hicms.env.cms_env import env_from_config
+    from hicms.run_config import check_run, writable_file
 
+    seed = check_run(cfg, "bound").root.seed
     options = bound_config(cfg)
+    out = Path(options.out) if options.out else Path(HydraConfig.get().runtime.output_dir) / "bound.json"
+    writable_file("bound.out", out).unlink(missing_ok=True)
     torch.set_grad_enabled(False)
     t0 = time.perf_counter()
-    seed = integer_key(cfg, "seed", minimum=0)
     env = env_from_config(cfg, batch_size=1, seed=seed)
     env.reset(seed=seed)
     result: dict[str, Any] = {
@@ -832,9 +837,7 @@ def main(cfg: DictConfig) -> None:
         result["ilp"] = {k: exact[k] for k in ("bound_completed", "objective", "status", "solve_s", "n_cols")}
     result["total_s"] = time.perf_counter() - t0
     result["peak_rss_gib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
-    out = Path(options.out) if options.out else Path(HydraConfig.get().runtime.output_dir) / "bound.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2))
+    write_json(result, out)
     print(
         f"{result['scenario']} {result['mode']} seed={seed}: {result['generated']} missions generated, "
         f"upper bound on completed missions {result['bound_completed']:.3f} ({result['status']}; "

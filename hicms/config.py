@@ -15,12 +15,14 @@ from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from hicms.errors import HicmsError
+
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 DATA_DIR = Path(__file__).resolve().parent / "data"
 MISSION_TYPES = ("CM", "OM", "NM")
 
 
-class ConfigError(ValueError):
+class ConfigError(HicmsError):
     """A configuration value that cannot be used; the message names the key path and the value."""
 
 

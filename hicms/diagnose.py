@@ -17,11 +17,14 @@ import hydra
 import torch
 from omegaconf import DictConfig
 
-from hicms.config import apply_runtime, integer_key
+from hicms.atomic import write_json
+from hicms.cli import hydra_task
+from hicms.config import apply_runtime
 from hicms.env import structures
 from hicms.env.cms_env import GROUPS, CmsEnv
 from hicms.env.structures import BMS_ACTIONS
-from hicms.evaluate import load_policy, make_eval_env, run_episodes, write_json
+from hicms.evaluate import load_policy, make_eval_env, run_episodes
+from hicms.run_config import RunConfig, check_run, writable_file
 
 
 def action_kinds(env: CmsEnv, group: str, name: str) -> list[str]:
@@ -47,10 +50,11 @@ def cs_idl_choice(env: CmsEnv, td) -> torch.Tensor | None:
     return None
 
 
-def diagnose(cfg: Any) -> dict[str, Any]:
+def diagnose(cfg: Any, run: RunConfig | None = None) -> dict[str, Any]:
+    run = run if run is not None else check_run(cfg, "diagnose")
     apply_runtime(cfg)
-    env = make_eval_env(cfg)
-    policy = load_policy(cfg, env)
+    env = make_eval_env(cfg, run)
+    policy, record = load_policy(cfg, env, run)
     stages = [(g, "action") for g in GROUPS]
     if env.structure == "hierarchical":
         stages.append(("cs", "tms_action"))
@@ -75,9 +79,9 @@ def diagnose(cfg: Any) -> dict[str, Any]:
     result = run_episodes(
         env,
         policy,
-        bool(cfg.eval.deterministic),
+        run.eval.deterministic,
         on_decision=count,
-        seed=integer_key(cfg, "eval.seed", minimum=0),
+        seed=run.eval.seed,
     )
     shares = {}
     for (group, name), count in counts.items():
@@ -103,6 +107,7 @@ def diagnose(cfg: Any) -> dict[str, Any]:
         "algorithm": cfg.algorithm.name,
         "scenario": cfg.scenario.name,
         "mode": cfg.mode.name,
+        **record,
         "episodes": len(episodes),
         "completed": [e["completed"] for e in episodes],
         "mcr": [e["mcr"] for e in episodes],
@@ -112,9 +117,14 @@ def diagnose(cfg: Any) -> dict[str, Any]:
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+@hydra_task
 def main(cfg: DictConfig) -> None:
     if cfg.checkpoint is not None:
         cfg.checkpoint = hydra.utils.to_absolute_path(cfg.checkpoint)
+    out = None
+    if cfg.eval.out is not None:
+        out = writable_file("eval.out", hydra.utils.to_absolute_path(cfg.eval.out))
+        out.unlink(missing_ok=True)
     result = diagnose(cfg)
     print(
         f"{result['algorithm']} on {result['scenario']} ({result['mode']}), {result['episodes']} episodes, "
@@ -128,8 +138,7 @@ def main(cfg: DictConfig) -> None:
                 f"  CS takes an IDL when one is feasible, {view.replace('_', ' ')}: {row['idl_share']:.3f} "
                 f"of {row['decisions']} decisions"
             )
-    if cfg.eval.out is not None:
-        out = hydra.utils.to_absolute_path(cfg.eval.out)
+    if out is not None:
         write_json(result, out)
         print(f"wrote {out}")
 

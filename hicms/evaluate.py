@@ -6,8 +6,6 @@
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -16,19 +14,21 @@ import torch
 from omegaconf import DictConfig
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from hicms.algorithms import LEARNED, build_agent, check_algorithm, checkpoint_meta
-from hicms.checkpoint import CheckpointError, load_checkpoint
-from hicms.config import ConfigError, apply_runtime, integer_key
+from hicms.algorithms import build_agent
+from hicms.atomic import write_json
+from hicms.checkpoint import CheckpointError, check_evaluation, load_checkpoint, run_identity
+from hicms.cli import hydra_task
+from hicms.config import apply_runtime
 from hicms.env.cms_env import CmsEnv, env_from_config
 from hicms.network.contact_plan import ContactPlan
+from hicms.run_config import RunConfig, check_run, writable_file
 from hicms.stats import mean_ci95
 
 EPISODE_FIELDS = ("generated", "completed", "completed_common", "completed_burst", "expired", "dropped")
 
 
-def make_eval_env(cfg: Any, plan: ContactPlan | None = None) -> CmsEnv:
-    episodes = integer_key(cfg, "eval.episodes", minimum=1)
-    return env_from_config(cfg, plan=plan, batch_size=episodes, seed=integer_key(cfg, "eval.seed", minimum=0))
+def make_eval_env(cfg: Any, run: RunConfig, plan: ContactPlan | None = None) -> CmsEnv:
+    return env_from_config(cfg, plan=plan, batch_size=run.eval.episodes, seed=run.eval.seed)
 
 
 def run_episodes(
@@ -73,62 +73,63 @@ def run_episodes(
     return {"episodes": episodes, **summary}
 
 
-def load_policy(cfg: Any, env: CmsEnv):
-    """The policy of ``cfg.algorithm`` on ``env``: a rule, or a learned one from ``cfg.checkpoint``."""
-    name = check_algorithm(cfg)
+def load_policy(cfg: Any, env: CmsEnv, run: RunConfig) -> tuple[Any, dict[str, Any]]:
+    """The policy of ``cfg.algorithm`` on ``env`` (a rule, or a learned one from ``cfg.checkpoint``, which
+    must come from a training of this configuration, but for the sections ``eval.allow_changed`` names), and
+    what it records of the checkpoint (its path, the episodes it trained, every allowed change)."""
     agent = build_agent(cfg, env)
-    if name in LEARNED:
-        if cfg.get("checkpoint") is None:
-            raise ConfigError(
-                f"algorithm={name} is learned: evaluation needs checkpoint=PATH "
-                "(a checkpoint.pt written by hicms.train)"
-            )
-        payload = load_checkpoint(cfg.checkpoint, checkpoint_meta(cfg, env))
-        try:
-            agent.learner.load_state_dict(payload["model"])
-        except RuntimeError as err:
-            raise CheckpointError(
-                f"checkpoint={cfg.checkpoint!r}: weights do not fit this model ({err})"
-            ) from err
-    return agent.policy
+    if not run.algorithm.learned:
+        return agent.policy, {}
+    path = run.root.checkpoint
+    payload = load_checkpoint(path)
+    changed = check_evaluation(payload, run_identity(cfg), path, run.eval.allow_changed)
+    try:
+        agent.learner.load_state_dict(payload["model"])
+    except RuntimeError as err:
+        raise CheckpointError(f"checkpoint={path!r}: weights do not fit this model ({err})") from err
+    record = {"checkpoint": str(path), "trained_episodes": len(payload["history"])}
+    if changed:
+        record["changed_from_training"] = changed
+    return agent.policy, record
 
 
 def evaluate(
-    cfg: Any, policy=None, plan: ContactPlan | None = None, out: str | Path | None = None
+    cfg: Any,
+    policy=None,
+    plan: ContactPlan | None = None,
+    out: str | Path | None = None,
+    run: RunConfig | None = None,
 ) -> dict[str, Any]:
-    """Evaluate ``cfg.algorithm`` (its checkpoint for learned ones, unless ``policy`` is given)."""
+    """Evaluate ``cfg.algorithm`` (its checkpoint for learned ones, unless ``policy`` is given). The output
+    file is checked before and removed while the episodes run, so a failed evaluation leaves no older result
+    in its place."""
+    run = run if run is not None else check_run(cfg, "evaluate" if policy is None else "train")
     apply_runtime(cfg)
-    name = check_algorithm(cfg)
-    env = make_eval_env(cfg, plan)
+    target = out if out is not None else run.eval.out
+    if target is not None:
+        writable_file("eval.out", target).unlink(missing_ok=True)
+    env = make_eval_env(cfg, run, plan)
     # a standalone evaluation seeds its sampling with eval.seed; one that ends a training (``policy`` given)
     # goes on from the training's generator, which the training seed already fixes
-    seed = None
+    seed, record = None, {}
     if policy is None:
-        policy = load_policy(cfg, env)
-        seed = integer_key(cfg, "eval.seed", minimum=0)
+        policy, record = load_policy(cfg, env, run)
+        seed = run.eval.seed
     result = {
-        "algorithm": name,
+        "algorithm": run.algorithm.name,
         "scenario": cfg.scenario.name,
         "mode": cfg.mode.name,
-        "seed": integer_key(cfg, "seed", minimum=0),
-        **run_episodes(env, policy, bool(cfg.eval.deterministic), seed=seed),
+        "seed": run.root.seed,
+        **record,
+        **run_episodes(env, policy, run.eval.deterministic, seed=seed),
     }
-    target = out if out is not None else cfg.eval.get("out")
     if target is not None:
         write_json(result, target)
     return result
 
 
-def write_json(obj: Any, path: str | Path) -> None:
-    """Atomic JSON write."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(obj, indent=2))
-    os.replace(tmp, path)
-
-
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+@hydra_task
 def main(cfg: DictConfig) -> None:
     if cfg.eval.out is not None:
         cfg.eval.out = hydra.utils.to_absolute_path(cfg.eval.out)

@@ -25,10 +25,14 @@ from typing import Any
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from hicms.algorithms import LEARNED, check_algorithm
+from hicms.algorithms import LEARNED
+from hicms.atomic import write_json
+from hicms.cli import hydra_task
 from hicms.config import CONF_DIR, build, integer_key, require, to_container
-from hicms.evaluate import EPISODE_FIELDS, evaluate, write_json
+from hicms.evaluate import EPISODE_FIELDS, evaluate
+from hicms.run_config import check_run
 from hicms.train import train
+from hicms.version import RESULTS_VERSION
 
 RESULT_FILE = "result.json"
 # x of a training curve: the training episode, read from the history instead of the configuration
@@ -145,16 +149,13 @@ def point_of(cfg: Any) -> dict[str, Any]:
     }
 
 
-# Bump whenever a change of the code alters any job's result (the env's semantics, training, evaluation):
-# results recorded under another version are never reused (``job_identity``).
-RESULTS_VERSION = 1
 # configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, and
 # the experiment's own labels (its evaluation seed stride enters through the effective evaluation seed)
 NOT_IDENTITY = ("train.resume", "train.reuse_from", "train.out_dir", "train.progress", "logger", "experiment")
 # keys added after results were archived, with the value that reproduces the earlier behaviour: at that value
 # a key is left out of the identity, so archived jobs keep theirs (and are reused) and a job that sets it
 # otherwise is a new job
-IDENTITY_DEFAULTS = {"mode.burst.rate_on_top": False}
+IDENTITY_DEFAULTS = {"mode.burst.rate_on_top": False, "eval.allow_changed": []}
 
 
 def job_identity(cfg: Any) -> str:
@@ -219,7 +220,7 @@ def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
     """The result at ``result_path`` when it finished (status ok) as a job of ``identity``, else None."""
     try:
         record = json.loads(result_path.read_text())
-    except (OSError, json.JSONDecodeError):
+    except (OSError, ValueError):  # missing, unreadable, not text or not JSON: no finished result
         return None
     if not isinstance(record, dict) or record.get("status") != "ok":
         return None
@@ -241,7 +242,7 @@ def _archive_index(folder: Path) -> dict[str, Path]:
     for path in sorted(folder.rglob(RESULT_FILE)):
         try:
             record = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
+        except (OSError, ValueError):
             continue
         if isinstance(record, dict) and record.get("status") == "ok":
             identity = _identity_of(path, record)
@@ -371,8 +372,7 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
     }
     try:
         record.update(point_of(cfg))
-        experiment_config(cfg)  # the experiment section is checked before any work
-        name = check_algorithm(cfg)
+        name = check_run(cfg, "experiment").algorithm.name  # every section is checked before any work
         cfg = OmegaConf.merge(
             cfg, {"eval": {"seed": effective_eval_seed(cfg)}, "train": {"out_dir": str(job_dir)}}
         )
@@ -397,6 +397,7 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+@hydra_task
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 

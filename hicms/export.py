@@ -35,9 +35,11 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
-from hicms.config import apply_runtime, plan_config
+from hicms.cli import hydra_task
+from hicms.config import apply_runtime
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 from hicms.physics.constants import EARTH_RADIUS_KM, SPEED_OF_LIGHT_KM_S
+from hicms.run_config import check_run, writable_folder
 
 log = logging.getLogger(__name__)
 
@@ -354,10 +356,12 @@ def export_plan(plan: ContactPlan, directory: str | Path) -> tuple[Path, Path]:
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+@hydra_task
 def main(cfg: DictConfig) -> None:
+    run = check_run(cfg, "export")
     apply_runtime(cfg)
-    directory = Path(hydra.utils.to_absolute_path(cfg.export.dir))
-    plan = build_contact_plan(plan_config(cfg), device=cfg.device).to("cpu")
+    directory = writable_folder("export.dir", hydra.utils.to_absolute_path(run.export.dir))
+    plan = build_contact_plan(run.plan, device=run.root.device).to("cpu")
     npz, txt = export_plan(plan, directory)
     log.info(
         "%s: %d satellites, %d stations, %d links, %d slots of %g s",

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
 import math
 import os
@@ -33,6 +34,7 @@ from hydra.errors import HydraException
 from omegaconf import OmegaConf
 
 from hicms.algorithms import ALGORITHMS
+from hicms.cli import report_errors
 from hicms.config import CONF_DIR, ConfigError
 from hicms.experiment import (
     EPISODE_X,
@@ -44,6 +46,7 @@ from hicms.experiment import (
     pending_jobs,
 )
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
+from hicms.run_config import writable_folder
 from hicms.stats import mean_ci95
 
 OK, FAILED, NO_RESULT, UNREADABLE, NOT_STARTED = (
@@ -166,8 +169,8 @@ def read_job(root: Path, job_dir: Path) -> Job | None:
             result = json.loads(result_path.read_text())
             status = OK if result.get("status") == OK else FAILED
             error = None if status == OK else str(result.get("error", "no error recorded"))
-        except (json.JSONDecodeError, AttributeError) as err:
-            result, status, error = None, UNREADABLE, str(err)
+        except (ValueError, AttributeError) as err:  # not JSON, not text, or not a mapping
+            result, status, error = None, UNREADABLE, f"{result_path}: {err}"
     info = _from_config(hydra_dir / "config.yaml") if (hydra_dir / "config.yaml").is_file() else {}
     if result is not None:
         overrides = overrides or [str(o) for o in result.get("overrides", [])]
@@ -454,7 +457,7 @@ def seed_value(job: Job, metric: str) -> float:
         values = [metric_value(e, metric) for e in episodes]
     except (KeyError, TypeError, ValueError) as err:
         # a finished job records every metric of its experiment: a missing one is a corrupt result.json
-        raise ValueError(
+        raise ConfigError(
             f"job {job.name!r}: result.json has no number for metric {metric!r} ({type(err).__name__}: {err})"
         ) from None
     if not values:
@@ -947,7 +950,7 @@ def _incomplete_section(experiments: list[Experiment]) -> tuple[list[str], list[
 def _runs_root(runs_dir: str | Path) -> Path:
     root = Path(runs_dir).resolve()
     if not root.is_dir():
-        raise FileNotFoundError(f"RUNS_DIR={str(runs_dir)!r}: no such folder")
+        raise ConfigError(f"RUNS_DIR={str(runs_dir)!r}: no such folder")
     return root
 
 
@@ -958,16 +961,15 @@ def make_report(
     ``metrics`` adds tables of evaluation-episode fields beyond each experiment's own ``experiment.metrics``
     (such as ``per_domain.D2.completed``) wherever the runs recorded them."""
     root = _runs_root(runs_dir)
+    out = writable_folder("--out", out if out is not None else root / "report")
     experiments = build_experiments(gather(root))
     metrics = tuple(metrics)
     for metric in metrics:
         if not any(recorded_anywhere(e.cells, metric) for e in experiments):
-            raise ValueError(
-                f"metric {metric!r}: no finished run under {runs_dir} recorded it as a number (an "
+            raise ConfigError(
+                f"--metric={metric!r}: no finished run under {runs_dir} recorded it as a number (an "
                 "evaluation episode's field, such as completed, or a path such as per_domain.D2.completed)"
             )
-    out = Path(out) if out is not None else root / "report"
-    out.mkdir(parents=True, exist_ok=True)
     bounds = gather_bounds(root)
     lines = [
         f"# hicms experiment report\n\nRuns: `{root}` ({len(experiments)} experiments); report written "
@@ -1068,6 +1070,7 @@ def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) 
     return "\n".join(lines)
 
 
+@functools.partial(report_errors, prog="python -m hicms.report")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hicms.report", description=__doc__.split("\n\n")[0])
     parser.add_argument(
@@ -1110,19 +1113,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.pending is not None:
         try:
             print(pending_table(args.runs_dir, args.pending or experiment_names(), args.override))
-        except (FileNotFoundError, ConfigError, HydraException) as err:
-            parser.error(str(err))
+        except HydraException as err:  # an override or experiment Hydra cannot compose
+            raise ConfigError(f"--override: {err}") from err
         return 0
     if args.archive is not None:
-        try:
-            print(f"archived {archive_runs(args.runs_dir, args.archive)} files into {args.archive}")
-        except FileNotFoundError as err:
-            parser.error(str(err))
+        writable_folder("--archive", args.archive)
+        print(f"archived {archive_runs(args.runs_dir, args.archive)} files into {args.archive}")
         return 0
-    try:
-        summary = make_report(args.runs_dir, args.out, args.metric)
-    except (FileNotFoundError, ValueError) as err:
-        parser.error(str(err))
+    summary = make_report(args.runs_dir, args.out, args.metric)
     found = ", ".join(summary["experiments"]) or "no experiments found"
     print(f"report: {summary['report']} ({found})")
     for problem in summary["problems"]:

@@ -15,9 +15,13 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from hicms.algorithms import RULE_BASED
+from hicms.atomic import write_json, write_text
+from hicms.checkpoint import CheckpointError
+from hicms.cli import hydra_task
 from hicms.config import compose, plan_config
-from hicms.evaluate import evaluate, write_json
+from hicms.evaluate import evaluate
 from hicms.network.contact_plan import build_contact_plan
+from hicms.run_config import check_run, writable_folder
 from hicms.train import train
 
 BASELINES_LEARNED = ("idms", "icms")
@@ -51,7 +55,10 @@ def main_job(cfg: DictConfig, out_root: Path, extra: list[str]) -> tuple[list[di
         ckpt = out_root / name / "checkpoint.pt"
         if ckpt.exists():
             other = with_algorithm(cfg, name, [*extra, f"checkpoint={ckpt}"])
-            rows.append(evaluate(other, plan=plan, out=out_root / name / "eval.json"))
+            try:
+                rows.append(evaluate(other, plan=plan, out=out_root / name / "eval.json"))
+            except CheckpointError as err:  # another run's policy is left out of this run's table
+                print(f"{name} left out of the table: {err}")
     for name in RULE_BASED:
         other = with_algorithm(cfg, name, extra)
         rows.append(evaluate(other, plan=plan, out=out_root / name / "eval.json"))
@@ -91,18 +98,23 @@ def plot_training(history: list[dict], path: Path) -> None:
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+@hydra_task
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
+    check_run(cfg, "run")
     extra = [
         o for o in HydraConfig.get().overrides.task if not o.startswith(("algorithm=", "train.out_dir="))
     ]
-    out_root = Path(hydra.utils.to_absolute_path("outputs/main"))
+    out_root = writable_folder("outputs/main", hydra.utils.to_absolute_path("outputs/main"))
+    for name in ("summary.md", "summary.json"):
+        (out_root / name).unlink(missing_ok=True)
     rows, summary = main_job(cfg, out_root, extra)
     text = table(rows)
-    (out_root / "summary.md").write_text(
+    write_text(
+        out_root / "summary.md",
         f"# make run: {cfg.scenario.name}, mode {cfg.mode.name}, seed {cfg.seed}, "
-        f"{cfg.eval.episodes} evaluation episodes\n\n{text}\n"
+        f"{cfg.eval.episodes} evaluation episodes\n\n{text}\n",
     )
     write_json(rows, out_root / "summary.json")
     plot = out_root / "hicms_training_mcr.png"

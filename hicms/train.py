@@ -6,7 +6,6 @@ episode boundaries (atomic), ``train.resume=true`` continues an interrupted run,
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from pathlib import Path
@@ -17,15 +16,21 @@ import torch
 from omegaconf import DictConfig
 from torchrl.collectors import Collector
 
-from hicms.algorithms import LEARNED, build_agent, check_algorithm, checkpoint_meta
-from hicms.checkpoint import load_checkpoint, save_checkpoint
-from hicms.config import ConfigError, apply_runtime, integer_key, plan_config
+from hicms.algorithms import build_agent
+from hicms.atomic import remove_stale_temps, write_json
+from hicms.checkpoint import CheckpointError, check_resume, load_checkpoint, run_identity, save_checkpoint
+from hicms.cli import hydra_task
+from hicms.config import ConfigError, apply_runtime
 from hicms.env.cms_env import env_from_config
-from hicms.evaluate import evaluate, write_json
-from hicms.loggers import make_logger
+from hicms.evaluate import evaluate
+from hicms.loggers import RunLog, csv_scalar_dir, make_logger, trim_csv_logs
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
+from hicms.run_config import RunConfig, check_run, writable_file, writable_folder
 
 TRAIN_SEED_STRIDE = 1_000_000  # training episodes of seed s draw missions from seeds s * stride + i
+CHECKPOINT = "checkpoint.pt"
+# what a training writes beside its checkpoint; removed before it starts, so none is left from an earlier run
+RESULTS = ("eval.json", "train_summary.json")
 
 
 def resolve_run_dir(cfg: Any) -> Path:
@@ -38,35 +43,52 @@ def resolve_run_dir(cfg: Any) -> Path:
     raise ConfigError("train.out_dir=null outside a Hydra app: give train.out_dir=DIR")
 
 
-def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
+def prepare_run_dir(cfg: Any, run: RunConfig) -> tuple[Path, dict[str, Any] | None]:
+    """The run folder, checked writable and cleared of what an earlier or interrupted run left there, and the
+    checkpoint to resume (None to start afresh). A folder holding another run's checkpoint is refused."""
+    run_dir = writable_folder("train.out_dir", resolve_run_dir(cfg))
+    eval_out = run.eval.out
+    if eval_out is not None:
+        writable_file("eval.out", eval_out)
+    ckpt = run_dir / CHECKPOINT
+    payload = None
+    if ckpt.exists():
+        if not run.train.resume:
+            raise CheckpointError(
+                f"train.out_dir={str(run_dir)!r} holds the checkpoint of an earlier run: continue it with "
+                "train.resume=true, or train into another folder"
+            )
+        payload = load_checkpoint(ckpt)
+        check_resume(payload, run_identity(cfg), ckpt)
+    remove_stale_temps(run_dir)
+    for name in RESULTS:
+        (run_dir / name).unlink(missing_ok=True)
+    if eval_out is not None:
+        Path(eval_out).unlink(missing_ok=True)
+    return run_dir, payload
+
+
+def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = None) -> dict[str, Any]:
     """Train ``cfg.algorithm`` and return a summary (run folder, episodes, timings, final evaluation)."""
+    run = run if run is not None else check_run(cfg, "train")
     apply_runtime(cfg)
-    name = check_algorithm(cfg)
-    if name not in LEARNED:
-        raise ConfigError(
-            f"algorithm={name} is rule-based: there is nothing to train; evaluate it with "
-            f"python -m hicms.evaluate algorithm={name}"
-        )
-    run_dir = resolve_run_dir(cfg)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    torch.manual_seed(integer_key(cfg, "seed", minimum=0))
-    plan = plan if plan is not None else build_contact_plan(plan_config(cfg))
-    n_envs = integer_key(cfg, "train.envs", minimum=1)
-    env = env_from_config(
-        cfg, plan=plan, batch_size=n_envs, seed=integer_key(cfg, "seed", minimum=0) * TRAIN_SEED_STRIDE
-    )
+    name = run.algorithm.name
+    run_dir, payload = prepare_run_dir(cfg, run)
+    seed = run.root.seed
+    torch.manual_seed(seed)
+    plan = plan if plan is not None else build_contact_plan(run.plan)
+    n_envs = run.train.envs
+    env = env_from_config(cfg, plan=plan, batch_size=n_envs, seed=seed * TRAIN_SEED_STRIDE)
     agent = build_agent(cfg, env)
     learner = agent.learner
-    meta = checkpoint_meta(cfg, env)
-    episodes_total = integer_key(cfg, "train.episodes", minimum=1)
-    rounds_total = math.ceil(episodes_total / n_envs)
+    identity = run_identity(cfg)
+    rounds_total = run.train.rounds
     slots = plan.n_slots
-    minibatch = int(cfg.algorithm.minibatch_slots)
+    minibatch = run.algorithm.a2c.minibatch_slots
 
-    ckpt_path = run_dir / "checkpoint.pt"
-    rounds_done, updates, history, trained_s = 0, 0, [], 0.0
-    if cfg.train.resume and ckpt_path.exists():
-        payload = load_checkpoint(ckpt_path, meta)
+    ckpt_path = run_dir / CHECKPOINT
+    rounds_done, updates, history, trained_s, log_rows = 0, 0, [], 0.0, {}
+    if payload is not None:
         learner.load_state_dict(payload["model"])
         learner.load_optimizer_state(payload["optimizer"])
         torch.set_rng_state(payload["torch_rng"])
@@ -74,7 +96,10 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
         rounds_done, updates = payload["progress"]["rounds"], payload["progress"]["updates"]
         trained_s = float(payload["progress"].get("train_s", 0.0))  # time of the interrupted session(s)
         history = payload["history"]
-    logger = make_logger(cfg, run_dir, exp_name=f"{name}-{cfg.scenario.name}-{cfg.mode.name}-s{cfg.seed}")
+        log_rows = payload["progress"]["log_rows"]
+    exp_name = f"{name}-{cfg.scenario.name}-{cfg.mode.name}-s{seed}"
+    trim_csv_logs(csv_scalar_dir(run_dir, exp_name), log_rows)
+    log = RunLog(make_logger(cfg, run_dir, exp_name=exp_name), log_rows)
 
     remaining = rounds_total - rounds_done
     started = time.perf_counter()
@@ -104,21 +129,18 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
                     }
                 )
                 for key in ("mcr", "completed", "generated"):
-                    logger.log_scalar(f"train/episode/{key}", history[-1][key], step=episode)
+                    log.log(f"train/episode/{key}", history[-1][key], step=episode)
                 if bar is not None:
                     bar.update(1)
                     bar.set_postfix(mcr=f"{history[-1]['mcr']:.3f}")
             for key, value in logs.items():
-                logger.log_scalar(key, value, step=updates)
+                log.log(key, value, step=updates)
             if bool(done[:, -1].all()):
                 rounds_done += 1
-                if (
-                    rounds_done % integer_key(cfg, "train.checkpoint_every", minimum=1) == 0
-                    or rounds_done == rounds_total
-                ):
+                if rounds_done % run.train.checkpoint_every == 0 or rounds_done == rounds_total:
                     save_checkpoint(
                         {
-                            "meta": meta,
+                            "meta": {"algorithm": name, "identity": identity},
                             "model": learner.state_dict(),
                             "optimizer": learner.optimizer_state(),
                             "torch_rng": torch.get_rng_state(),
@@ -127,6 +149,7 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
                                 "rounds": rounds_done,
                                 "updates": updates,
                                 "train_s": trained_s + time.perf_counter() - started,
+                                "log_rows": log.flush(),
                             },
                             "history": history,
                         },
@@ -136,9 +159,9 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
         if bar is not None:
             bar.close()
     train_s = trained_s + time.perf_counter() - started  # over all sessions of a resumed run
-    result = evaluate(cfg, policy=agent.policy, plan=plan, out=cfg.eval.get("out") or run_dir / "eval.json")
-    logger.log_scalar("eval/mcr", result["mean"]["mcr"], step=len(history))
-    logger.log_scalar("eval/completed", result["mean"]["completed"], step=len(history))
+    result = evaluate(cfg, policy=agent.policy, plan=plan, out=run.eval.out or run_dir / "eval.json", run=run)
+    log.log("eval/mcr", result["mean"]["mcr"], step=len(history))
+    log.log("eval/completed", result["mean"]["completed"], step=len(history))
     summary = {
         "run_dir": str(run_dir),
         "episodes": len(history),
@@ -148,8 +171,7 @@ def train(cfg: Any, plan: ContactPlan | None = None) -> dict[str, Any]:
         "eval": result,
     }
     write_json({k: v for k, v in summary.items() if k != "eval"}, run_dir / "train_summary.json")
-    if hasattr(logger, "experiment") and hasattr(logger.experiment, "finish"):
-        logger.experiment.finish()
+    log.finish()
     return summary
 
 
@@ -162,6 +184,7 @@ def _progress(cfg: Any, total: int, done: int):
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+@hydra_task
 def main(cfg: DictConfig) -> None:
     summary = train(cfg)
     ev = summary["eval"]["mean"]

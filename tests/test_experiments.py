@@ -325,8 +325,7 @@ def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_pat
         == 0
     )
     assert "| sgl_rate | 6 | 1 | 5 | ncms 5 |" in capsys.readouterr().out
-    with pytest.raises(SystemExit):
-        report_main([str(tmp_path / "archive"), "--pending", "sgl_rates"])
+    assert report_main([str(tmp_path / "archive"), "--pending", "sgl_rates"]) == 2
     assert "experiment='sgl_rates'" in capsys.readouterr().err
 
 
@@ -551,8 +550,7 @@ def test_extra_metrics_are_tabulated_where_the_runs_recorded_them(tmp_path, caps
     text = (tmp_path / "report" / "report.md").read_text()
     assert "**per_domain.D2.completed**" in text and "| 20 | 6.00 ± 4.97 |  |" in text
     # a field no run recorded is named, not tabulated as blanks
-    with pytest.raises(SystemExit):
-        report_main([str(runs), "--out", str(tmp_path / "r2"), "--metric", "per_domain.D9.completed"])
+    assert report_main([str(runs), "--out", str(tmp_path / "r2"), "--metric", "per_domain.D9.completed"]) == 2
     assert "'per_domain.D9.completed'" in capsys.readouterr().err
 
 
@@ -566,8 +564,7 @@ def test_a_finished_run_missing_one_of_its_metrics_is_named(tmp_path, capsys):
     record = json.loads(corrupt.read_text())
     del record["episodes"][0]["mcr"]
     corrupt.write_text(json.dumps(record))
-    with pytest.raises(SystemExit):
-        report_main([str(runs), "--out", str(tmp_path / "report")])
+    assert report_main([str(runs), "--out", str(tmp_path / "report")]) == 2
     err = capsys.readouterr().err
     assert "sweep/h1" in err and "'mcr'" in err
 
@@ -710,5 +707,4 @@ def test_report_without_bounds_or_runs(tmp_path):
     summary = make_report(tmp_path / "empty", tmp_path / "report")
     assert summary["experiments"] == [] and summary["problems"] == []
     assert "No bound.json" in (tmp_path / "report" / "report.md").read_text()
-    with pytest.raises(SystemExit):
-        report_main([str(tmp_path / "nowhere")])
+    assert report_main([str(tmp_path / "nowhere")]) == 2

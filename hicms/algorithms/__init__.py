@@ -16,10 +16,43 @@ from tensordict.nn import TensorDictModuleBase
 
 from hicms.config import ConfigError, build, integer_key, to_container
 
-LEARNED = ("hicms", "idms", "icms")
-RULE_BASED = ("ncms", "bts", "cgr")
+
+@dataclass(frozen=True)
+class Registered:
+    """What an algorithm's name fixes: learned or rule-based, its action structure, and its rule."""
+
+    kind: str
+    action_structure: str
+    rule: str | None = None
+
+
+REGISTRY = {
+    "hicms": Registered("learned", "hierarchical"),
+    "idms": Registered("learned", "independent"),
+    "icms": Registered("learned", "flat"),
+    "ncms": Registered("rule", "direct", "first_feasible"),
+    "bts": Registered("rule", "flat", "uniform"),
+    "cgr": Registered("rule", "flat"),
+}
+LEARNED = tuple(n for n, r in REGISTRY.items() if r.kind == "learned")
+RULE_BASED = tuple(n for n, r in REGISTRY.items() if r.kind == "rule")
 ALGORITHMS = LEARNED + RULE_BASED
 _STRUCTURE_KEYS = ("name", "kind", "action_structure", "rule")
+
+
+@dataclass
+class AlgorithmSpec:
+    """The validated ``algorithm`` section: its name, kind, structure, rule and (learned) A2C settings."""
+
+    name: str
+    kind: str
+    action_structure: str
+    rule: str | None
+    a2c: Any  # hicms.algorithms.a2c.A2CConfig; typed for rule-based algorithms too (a sweep may set them)
+
+    @property
+    def learned(self) -> bool:
+        return self.kind == "learned"
 
 
 def check_algorithm(cfg: Any) -> str:
@@ -27,6 +60,23 @@ def check_algorithm(cfg: Any) -> str:
     if name not in ALGORITHMS:
         raise ConfigError(f"algorithm.name={name!r}: unknown algorithm (known: {', '.join(ALGORITHMS)})")
     return name
+
+
+def algorithm_spec(cfg: Any) -> AlgorithmSpec:
+    """The ``algorithm`` section checked against the registry: a name's kind, structure and rule are fixed,
+    so a result is never labelled with an algorithm it did not run."""
+    name = check_algorithm(cfg)
+    want = REGISTRY[name]
+    section = to_container(cfg.algorithm)
+    for key in ("kind", "action_structure", "rule"):
+        expected = getattr(want, key)
+        got = section.get(key)
+        if got != expected:
+            allowed = f"{expected!r}" if expected is not None else "absent"
+            raise ConfigError(
+                f"algorithm.{key}={got!r}: algorithm={name} is {allowed} (conf/algorithm/{name}.yaml)"
+            )
+    return AlgorithmSpec(name, want.kind, want.action_structure, want.rule, a2c_config(cfg))
 
 
 def a2c_config(cfg: Any):
@@ -61,17 +111,3 @@ def build_agent(cfg: Any, env) -> Agent:
 
     generator = torch.Generator(device=env.device).manual_seed(integer_key(cfg, "seed", minimum=0))
     return Agent(name, MaskedRulePolicy(env.stages(), cfg.algorithm.rule, generator))
-
-
-def checkpoint_meta(cfg: Any, env) -> dict:
-    """What a checkpoint must agree on with the run that loads it."""
-    meta = {
-        "algorithm": cfg.algorithm.name,
-        "scenario": cfg.scenario.name,
-        "action_structure": env.structure,
-        "agents": {g: len(i) for g, i in env.group_index.items()},
-        "share_params": bool(cfg.algorithm.share_params),
-    }
-    if env.structure == "hierarchical":
-        meta["tms_state"] = env.setup.env.tms_state
-    return meta

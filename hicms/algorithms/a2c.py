@@ -47,13 +47,15 @@ class A2CConfig:
         require(self.critic_lr > 0, f"{path}.critic_lr", self.critic_lr, "a learning rate must be > 0")
         require(self.minibatch_slots > 0, f"{path}.minibatch_slots", self.minibatch_slots, "must be > 0")
         require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be > 0")
-        require(0.0 < self.target_tau <= 1.0, f"{path}.target_tau", self.target_tau, "must lie in (0, 1]")
         require(
-            self.branch_width > 0 and self.hidden_width > 0,
-            f"{path}.hidden_width",
-            self.hidden_width,
-            "layer widths must be > 0",
+            0.0 <= self.rmsprop_alpha < 1.0, f"{path}.rmsprop_alpha", self.rmsprop_alpha, "must lie in [0, 1)"
         )
+        require(self.rmsprop_eps > 0, f"{path}.rmsprop_eps", self.rmsprop_eps, "must be > 0")
+        require(self.entropy_coef >= 0, f"{path}.entropy_coef", self.entropy_coef, "must be >= 0")
+        require(self.max_grad_norm > 0, f"{path}.max_grad_norm", self.max_grad_norm, "must be > 0")
+        require(0.0 < self.target_tau <= 1.0, f"{path}.target_tau", self.target_tau, "must lie in (0, 1]")
+        require(self.branch_width > 0, f"{path}.branch_width", self.branch_width, "a layer width must be > 0")
+        require(self.hidden_width > 0, f"{path}.hidden_width", self.hidden_width, "a layer width must be > 0")
 
 
 class StageLearner(torch.nn.Module):

@@ -1,0 +1,112 @@
+"""The entry points' error boundary: bad input ends a command with its named message on stderr and a
+non-zero exit, never a traceback (``HYDRA_FULL_ERROR=1`` shows the traceback, for Hydra apps and
+``python -m hicms.report`` alike).
+
+Hydra prints a ``CompactHydraException`` as its message alone and exits 1; in a multirun every failed job's
+message is printed as it fails (the sweep goes on), and Hydra ends the sweep with the first one.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from hydra.errors import CompactHydraException
+from hydra.experimental.callback import Callback
+
+from hicms.errors import HicmsError
+
+DEBUG_ENV = "HYDRA_FULL_ERROR"
+
+
+class NamedError(CompactHydraException):
+    """A hicms error on its way out of a Hydra app."""
+
+
+def named(err: BaseException) -> HicmsError | None:
+    """The named error that ``err`` is, or stands for: an OS error on a file bad input pointed to is named by
+    its file; anything else is a bug and keeps its traceback."""
+    if isinstance(err, HicmsError):
+        return err
+    if isinstance(err, OSError) and err.filename is not None:
+        return HicmsError(f"{err.filename}: {err.strerror or err}")
+    return None
+
+
+def hydra_task(task: Callable[[Any], Any]) -> Callable[[Any], Any]:
+    """Wrap a Hydra task function (below ``@hydra.main``) in the error boundary."""
+
+    @functools.wraps(task)
+    def wrapped(cfg: Any) -> Any:
+        try:
+            return task(cfg)
+        except Exception as err:
+            found = named(err)
+            if found is None or os.environ.get(DEBUG_ENV):
+                raise
+            message = f"error: {found}"
+            if _in_multirun():
+                from hydra.core.hydra_config import HydraConfig
+
+                job = HydraConfig.get().job
+                print(
+                    f"job {job.num} ({' '.join(job.override_dirname.split(','))}): {message}", file=sys.stderr
+                )
+            raise NamedError(message) from err
+
+    return wrapped
+
+
+def _in_multirun() -> bool:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+
+
+def report_errors(main: Callable[..., int], prog: str) -> Callable[..., int]:
+    """The same boundary for an argparse entry point: a named error prints ``PROG: error: MESSAGE`` and
+    returns 2 (argparse's own exit code for bad arguments)."""
+
+    @functools.wraps(main)
+    def wrapped(*args: Any, **kwargs: Any) -> int:
+        try:
+            return main(*args, **kwargs)
+        except Exception as err:
+            found = named(err)
+            if found is None or os.environ.get(DEBUG_ENV):
+                raise
+            print(f"{prog}: error: {found}", file=sys.stderr)
+            return 2
+
+    return wrapped
+
+
+class OutputFolders(Callback):
+    """A Hydra callback (``hydra.callbacks`` in conf/config.yaml): the run or sweep folder Hydra is about to
+    make is checked first, so a folder that is a file or cannot be written is named instead of failing in
+    Hydra's own code with a traceback. Hydra turns a callback's exceptions into warnings, so the check
+    prints its message and exits with status 2 itself."""
+
+    def on_run_start(self, config: Any, **kwargs: Any) -> None:
+        folder = config.hydra.run.dir
+        exported = config.get("export", {}).get("dir")
+        self._check("export.dir" if exported is not None and folder == exported else "hydra.run.dir", folder)
+
+    def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
+        self._check("hydra.sweep.dir", config.hydra.sweep.dir)
+
+    @staticmethod
+    def _check(key: str, folder: str) -> None:
+        from hicms.run_config import writable_folder
+
+        try:
+            writable_folder(key, folder)
+        except HicmsError as err:
+            if os.environ.get(DEBUG_ENV):
+                raise
+            print(f"error: {err}", file=sys.stderr)
+            sys.exit(2)

@@ -1,0 +1,352 @@
+"""Bad input, as a user who makes mistakes gives it: every entry point ends with a short message that names the
+key or file and a non-zero exit, no traceback; every bad value is refused before any work; no run resumes or
+evaluates another run's checkpoint; an interrupted run leaves no stale or doubled output."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from hicms.atomic import write_json
+from hicms.checkpoint import CheckpointError
+from hicms.config import ConfigError, compose, plan_config
+from hicms.evaluate import evaluate
+from hicms.network.contact_plan import build_contact_plan
+from hicms.run_config import check_run
+from hicms.train import train
+
+REPO = Path(__file__).resolve().parent.parent
+# K = 2 over 24 slots, updates every 6 slots, two scenarios per round
+SMALL = [
+    "scenario=k2",
+    "time.n_slots=24",
+    "algorithm.minibatch_slots=6",
+    "train.envs=2",
+    "train.progress=false",
+    "eval.episodes=1",
+    "train.checkpoint_every=1",
+]
+
+
+@pytest.fixture(scope="module")
+def small_plan():
+    return build_contact_plan(plan_config(compose(SMALL)))
+
+
+@pytest.mark.parametrize(
+    ("overrides", "entry", "message"),
+    [
+        (["device=mps"], "evaluate", "device='mps': must be cpu, cuda or cuda:N"),
+        (["device=tpu"], "evaluate", "device='tpu': not a device name"),
+        (["device=gpu0"], "evaluate", "device='gpu0': not a device name"),
+        (["torch_threads=0"], "train", "torch_threads=0: must be a positive count"),
+        (["seed=-3"], "train", "seed=-3: must be >= 0"),
+        (["+foo=1"], "train", "foo: unknown key"),
+        (["+train.epochs=9"], "train", "train.epochs: unknown key"),
+        (["+eval.sampling=greedy"], "evaluate", "eval.sampling: unknown key"),
+        (["+experiment.colour=red"], "train", "experiment.colour: unknown key"),
+        (["+bound.speed=1"], "bound", "bound.speed: unknown key"),
+        (["train.resume=maybe"], "train", "train.resume='maybe': expected true or false"),
+        (["eval.deterministic=maybe"], "evaluate", "eval.deterministic='maybe': expected true or false"),
+        (["train.episodes=3"], "train", "train.episodes=3: episodes run in rounds of train.envs=4"),
+        (["train.checkpoint_every=0"], "train", "train.checkpoint_every=0: must be a positive count"),
+        (
+            ["train.reuse_from=/no/such/archive"],
+            "train",
+            "train.reuse_from='/no/such/archive': no such folder",
+        ),
+        (
+            ["algorithm.minibatch_slots=100"],
+            "train",
+            "algorithm.minibatch_slots=100: must divide time.n_slots",
+        ),
+        (["time.n_slots=100"], "train", "algorithm.minibatch_slots=72: must divide time.n_slots=100"),
+        (["algorithm.rmsprop_alpha=2"], "train", "algorithm.rmsprop_alpha=2.0: must lie in [0, 1)"),
+        (["algorithm.rmsprop_eps=-1"], "train", "algorithm.rmsprop_eps=-1.0: must be > 0"),
+        (["algorithm.max_grad_norm=-1"], "train", "algorithm.max_grad_norm=-1.0: must be > 0"),
+        (["algorithm.entropy_coef=-0.1"], "train", "algorithm.entropy_coef=-0.1: must be >= 0"),
+        (["algorithm.gamma=1.5"], "train", "algorithm.gamma=1.5: must lie in [0, 1)"),
+        (["algorithm.hidden_width=0"], "train", "algorithm.hidden_width=0: a layer width must be > 0"),
+        (["algorithm=ncms"], "train", "algorithm='ncms': is rule-based: there is nothing to train"),
+        (
+            ["algorithm=ncms", "env.action_structure=hierarchical"],
+            "evaluate",
+            "env.action_structure='hierarchical': algorithm=ncms runs the 'direct' structure",
+        ),
+        (["algorithm.kind=rule"], "train", "algorithm.kind='rule': algorithm=hicms is 'learned'"),
+        (["algorithm=bts", "algorithm.rule=first_feasible"], "evaluate", "algorithm.rule='first_feasible'"),
+        (["eval.episodes=0"], "evaluate", "eval.episodes=0: must be a positive count"),
+        (["eval.allow_changed=[scenario]"], "evaluate", "eval.allow_changed='scenario': one of"),
+        (["logger=wandb", "logger.mode=sometimes"], "train", "logger.mode='sometimes': must be one of"),
+        (
+            ["algorithm=hicms"],
+            "evaluate",
+            "checkpoint=None: algorithm=hicms is learned: give checkpoint=PATH",
+        ),
+        (["bound.method=guess"], "bound", "bound.method='guess': must be one of"),
+    ],
+)
+def test_every_bad_value_is_named_before_any_work(overrides, entry, message):
+    with pytest.raises(ConfigError) as info:
+        check_run(compose(overrides), entry)
+    assert message in str(info.value)
+
+
+def test_the_shipped_configurations_pass_the_checks():
+    for overrides in ([], ["algorithm=icms", "mode=burst"], ["algorithm=idms", "scenario=k6"]):
+        check_run(compose(overrides), "train")
+    for overrides in (["algorithm=ncms"], ["algorithm=bts"], ["algorithm=cgr", "scenario=k4_gps_tle"]):
+        check_run(compose(overrides), "evaluate")
+
+
+@pytest.mark.parametrize(
+    ("key", "kind"),
+    [("train.out_dir", "file"), ("eval.out", "folder"), ("eval.out", "below a file")],
+)
+def test_output_paths_are_checked_before_the_training(tmp_path, small_plan, key, kind, monkeypatch):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("not a folder")
+    value = {"file": a_file, "folder": tmp_path, "below a file": a_file / "eval.json"}[kind]
+    overrides = [*SMALL, "train.episodes=2", f"train.out_dir={tmp_path / 'run'}", f"{key}={value}"]
+    monkeypatch.setattr("hicms.train.env_from_config", _no_work)
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        train(compose(overrides), plan=small_plan)
+
+
+def _no_work(*args, **kwargs):
+    raise AssertionError("work started before the output path was checked")
+
+
+# ------------------------------------------------------------------------------------------- entry points
+def run_module(module: str, *args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    return subprocess.run(
+        [sys.executable, "-m", module, *args],
+        cwd=cwd,
+        env={**env, "PYTHONPATH": str(REPO), "WANDB_MODE": "offline"},
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def assert_named(proc: subprocess.CompletedProcess, *names: str) -> None:
+    assert proc.returncode != 0, proc.stdout
+    assert "Traceback" not in proc.stderr, proc.stderr
+    for name in names:
+        assert name in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) <= 6, proc.stderr
+
+
+QUICK = ["scenario=k2", "time.n_slots=6", "eval.episodes=1", "++algorithm.minibatch_slots=6", "train.envs=1"]
+
+
+@pytest.mark.parametrize(
+    ("module", "args", "names"),
+    [
+        ("hicms.export", ["scenario=k2", "export.dir=a_file"], ["export.dir=", "is a file"]),
+        ("hicms.train", [*QUICK, "train.episodes=1", "train.out_dir=a_file"], ["train.out_dir=", "a_file"]),
+        ("hicms.train", [*QUICK, "algorithm.rmsprop_alpha=2"], ["algorithm.rmsprop_alpha=2.0"]),
+        ("hicms.evaluate", [*QUICK, "algorithm=ncms", "eval.out=."], ["eval.out='", "is a folder"]),
+        ("hicms.evaluate", [*QUICK, "algorithm=ncms", "device=tpu"], ["device='tpu'"]),
+        (
+            "hicms.evaluate",
+            [*QUICK, "algorithm=hicms", "checkpoint=missing.pt"],
+            ["missing.pt", "no such file"],
+        ),
+        ("hicms.diagnose", [*QUICK, "algorithm=bts", "eval.deterministic=maybe"], ["eval.deterministic="]),
+        ("hicms.bound", [*QUICK, "bound.out=a_file/bound.json"], ["bound.out=", "a_file"]),
+        ("hicms.evaluate", [*QUICK, "algorithm=ncms", "hydra.run.dir=a_file/run"], ["hydra.run.dir="]),
+        (
+            "hicms.experiment",
+            ["+experiment=sgl_rate", *QUICK, "algorithm=ncms", "sgl.fixed_rate_mbps=20", "seed=0", "seed=-1"],
+            ["seed=-1"],
+        ),
+    ],
+)
+def test_entry_points_print_the_named_error_without_a_traceback(tmp_path, module, args, names):
+    (tmp_path / "a_file").write_text("not a folder")
+    proc = run_module(module, *args, cwd=tmp_path)
+    assert_named(proc, *names)
+
+
+def test_the_debug_switch_shows_the_traceback(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(REPO), "HYDRA_FULL_ERROR": "1"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "hicms.evaluate", *QUICK, "algorithm=ncms", "device=tpu"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode != 0
+    assert "Traceback" in proc.stderr and "device='tpu'" in proc.stderr
+
+
+def test_the_report_names_an_unreadable_result_and_an_unusable_out(tmp_path, capsys):
+    from hicms.report import main as report_main
+
+    job = tmp_path / "runs" / "sweep" / "0"
+    (job / ".hydra").mkdir(parents=True)
+    (job / ".hydra" / "overrides.yaml").write_text("- +experiment=sgl_rate\n- algorithm=ncms\n")
+    (job / "result.json").write_bytes(b"\x80\x81\xff binary")
+    (tmp_path / "a_file").write_text("")
+    assert report_main([str(tmp_path / "runs"), "--out", str(tmp_path / "a_file")]) == 2
+    assert "--out=" in capsys.readouterr().err
+    assert report_main([str(tmp_path / "runs"), "--out", str(tmp_path / "report"), "--check"]) == 1
+    assert str(job / "result.json") in capsys.readouterr().out
+    assert report_main([str(tmp_path / "nowhere")]) == 2
+    assert "RUNS_DIR=" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------------------- checkpoints
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, small_plan):
+    """A finished two-episode HICMS run (seed 0, Mode 1)."""
+    folder = tmp_path_factory.mktemp("trained")
+    train(compose([*SMALL, "train.episodes=2", f"train.out_dir={folder}"]), plan=small_plan)
+    return folder
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        (["seed=1"], "seed=0 there, seed=1 here"),
+        (["algorithm.actor_lr=0.001"], "algorithm.actor_lr=0.00025 there, algorithm.actor_lr=0.001 here"),
+        (["mode=burst"], "mode."),
+        (["resources.cs_battery_kj=50"], "resources.cs_battery_kj=200.0 there"),
+    ],
+)
+def test_no_run_resumes_another_runs_checkpoint(tmp_path, trained, small_plan, change, named):
+    import shutil
+
+    folder = tmp_path / "copy"
+    shutil.copytree(trained, folder)
+    cfg = compose([*SMALL, "train.episodes=4", "train.resume=true", f"train.out_dir={folder}", *change])
+    with pytest.raises(CheckpointError) as info:
+        train(cfg, plan=small_plan)
+    assert "holds another run's checkpoint" in str(info.value) and named in str(info.value)
+
+
+def test_a_fresh_run_refuses_a_folder_holding_a_checkpoint(trained, small_plan):
+    cfg = compose([*SMALL, "train.episodes=2", f"train.out_dir={trained}"])
+    with pytest.raises(CheckpointError, match="holds the checkpoint of an earlier run"):
+        train(cfg, plan=small_plan)
+
+
+def test_evaluation_refuses_another_configuration_unless_allowed(trained, small_plan):
+    ckpt = trained / "checkpoint.pt"
+    burst = [*SMALL, "mode=burst", f"checkpoint={ckpt}"]
+    with pytest.raises(CheckpointError) as info:
+        evaluate(compose(burst), plan=small_plan)
+    assert "mode." in str(info.value) and "eval.allow_changed=[mode]" in str(info.value)
+    with pytest.raises(CheckpointError, match="seed=0 there, seed=1 here"):
+        evaluate(compose([*SMALL, "seed=1", f"checkpoint={ckpt}"]), plan=small_plan)
+    result = evaluate(compose([*burst, "eval.allow_changed=[mode]"]), plan=small_plan)
+    assert result["changed_from_training"]["mode.name"] == ["common", "burst"]
+    assert result["checkpoint"] == str(ckpt) and result["trained_episodes"] == 2
+    same = evaluate(compose([*SMALL, f"checkpoint={ckpt}", "eval.episodes=2"]), plan=small_plan)
+    assert "changed_from_training" not in same
+
+
+def test_a_checkpoint_without_a_run_identity_is_refused(tmp_path, trained, small_plan):
+    payload = torch.load(trained / "checkpoint.pt", weights_only=True)
+    del payload["meta"]["identity"]
+    old = tmp_path / "old.pt"
+    torch.save(payload, old)
+    with pytest.raises(CheckpointError, match="did not record its run's identity"):
+        evaluate(compose([*SMALL, f"checkpoint={old}"]), plan=small_plan)
+
+
+def test_a_changed_tle_file_is_another_run(tmp_path):
+    from hicms.checkpoint import differences, run_identity
+
+    tle = (REPO / "hicms" / "data" / "tle" / "gps.tle").read_text()
+    copy = tmp_path / "gps.tle"
+    copy.write_text(tle)
+    key = "scenario.domains.D4.constellation.tle_file"
+    before = run_identity(compose(["scenario=k4_gps_tle", f"{key}={copy}"]))
+    copy.write_text(tle.replace("GPS", "GPs", 1))
+    after = run_identity(compose(["scenario=k4_gps_tle", f"{key}={copy}"]))
+    assert [d[0] for d in differences(before, after)] == [f"files.{key}"]
+
+
+# ------------------------------------------------------------------------------------------ crash consistency
+def scalar_files(folder: Path) -> dict[str, str]:
+    return {p.relative_to(folder).as_posix(): p.read_text() for p in sorted((folder / "logs").rglob("*.csv"))}
+
+
+def test_an_interrupted_run_resumes_with_each_log_step_once(tmp_path, small_plan, monkeypatch):
+    straight = tmp_path / "straight"
+    train(compose([*SMALL, "train.episodes=6", f"train.out_dir={straight}"]), plan=small_plan)
+
+    cut = tmp_path / "cut"
+    import hicms.train as train_module
+
+    real_save, calls = train_module.save_checkpoint, []
+
+    def killed_on_the_second_checkpoint(payload, path):
+        calls.append(path)
+        if len(calls) == 2:  # logs of round 2 are written, its checkpoint is not
+            Path(path).with_name(f".{Path(path).name}.tmp-99999").write_bytes(b"half")
+            raise KeyboardInterrupt
+        real_save(payload, path)
+
+    monkeypatch.setattr(train_module, "save_checkpoint", killed_on_the_second_checkpoint)
+    with pytest.raises(KeyboardInterrupt):
+        train(compose([*SMALL, "train.episodes=6", f"train.out_dir={cut}"]), plan=small_plan)
+    monkeypatch.setattr(train_module, "save_checkpoint", real_save)
+    assert (cut / ".checkpoint.pt.tmp-99999").exists()
+    train(compose([*SMALL, "train.episodes=6", "train.resume=true", f"train.out_dir={cut}"]), plan=small_plan)
+    assert not list(cut.glob(".*.tmp-*"))
+    assert scalar_files(cut) == scalar_files(straight)
+    rows = scalar_files(cut)
+    mcr = next(text for name, text in rows.items() if name.endswith("train/episode/mcr.csv"))
+    assert [int(line.split(",")[0]) for line in mcr.splitlines()] == list(range(6))
+
+
+def test_a_checkpoint_is_written_at_the_end_whatever_the_cadence(tmp_path, small_plan):
+    cfg = compose([*SMALL, "train.episodes=4", "train.checkpoint_every=100", f"train.out_dir={tmp_path}"])
+    train(cfg, plan=small_plan)
+    payload = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert payload["progress"]["rounds"] == 2 and len(payload["history"]) == 4
+
+
+def test_a_failed_evaluation_leaves_no_older_result(tmp_path, small_plan, monkeypatch):
+    out = tmp_path / "eval.json"
+    write_json({"algorithm": "ncms", "stale": True}, out)
+
+    def fails(*args, **kwargs):
+        raise RuntimeError("the evaluation died")
+
+    monkeypatch.setattr("hicms.evaluate.run_episodes", fails)
+    with pytest.raises(RuntimeError):
+        evaluate(compose([*SMALL[:2], "algorithm=ncms", f"eval.out={out}"]), plan=small_plan)
+    assert not out.exists()
+
+
+def test_a_training_removes_the_results_it_will_replace(tmp_path, small_plan, monkeypatch):
+    for name in ("eval.json", "train_summary.json"):
+        write_json({"stale": True}, tmp_path / name)
+
+    def fails(*args, **kwargs):
+        raise RuntimeError("the training died")
+
+    monkeypatch.setattr("hicms.train.build_agent", fails)
+    with pytest.raises(RuntimeError):
+        train(compose([*SMALL, "train.episodes=2", f"train.out_dir={tmp_path}"]), plan=small_plan)
+    assert not (tmp_path / "eval.json").exists() and not (tmp_path / "train_summary.json").exists()
+
+
+def test_unreadable_archive_results_are_not_reused(tmp_path):
+    from hicms.experiment import finished_result
+
+    path = tmp_path / "result.json"
+    path.write_bytes(b"\xff\xfe not json")
+    assert finished_result(path, "any") is None
