@@ -8,6 +8,7 @@ from datetime import UTC, datetime
 import torch
 
 _J2000_JD = 2451545.0
+_UNIX_EPOCH_JD = 2440587.5  # 1970-01-01T00:00:00Z
 
 
 def parse_epoch_utc(text: str) -> datetime:
@@ -26,7 +27,13 @@ def parse_epoch_utc(text: str) -> datetime:
 def julian_date(moment: datetime) -> float:
     """Julian date (UTC taken as UT1: the 0.1 s difference is far below a 100 s slot)."""
     unix_s = moment.timestamp()
-    return unix_s / 86400.0 + 2440587.5
+    return unix_s / 86400.0 + _UNIX_EPOCH_JD
+
+
+def iso_utc(jd: float) -> str:
+    """A Julian date (UTC) as ISO 8601 text to the second, ``2022-10-15T04:00:00Z``."""
+    moment = datetime.fromtimestamp(round((jd - _UNIX_EPOCH_JD) * 86400.0), UTC)
+    return moment.isoformat().replace("+00:00", "Z")
 
 
 def gmst_rad(jd_ut1: torch.Tensor) -> torch.Tensor:
