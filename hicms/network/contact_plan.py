@@ -6,7 +6,8 @@ This is what the paper obtained from STK. It is computed once per scenario, in t
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime
 
@@ -18,7 +19,7 @@ from hicms.network.topology import DomainLayout, Topology, build_topology
 from hicms.physics.constants import EARTH_RADIUS_KM
 from hicms.physics.ground import elevation_deg, geodetic_to_ecef_km, local_up
 from hicms.physics.links import LinkBudget, SglChannel, srr_feasible
-from hicms.physics.orbits import TleSet, WalkerPattern, propagate_elements, read_tle_file
+from hicms.physics.orbits import ELEMENT_NAMES, TleSet, WalkerPattern, propagate_elements, read_tle_file
 from hicms.physics.sun import shadow_margin_km, sun_direction, sunlit_seconds
 from hicms.physics.time import gmst_rad, julian_date, parse_epoch_utc, rotate_inertial_to_earth_fixed
 
@@ -70,27 +71,40 @@ class ContactPlan:
         return ContactPlan(**moved)
 
 
+@contextmanager
+def _prefixed(prefix: str) -> Iterator[None]:
+    """Re-raise a ConfigError with ``prefix`` (the key and value it comes from) in front of its message."""
+    try:
+        yield
+    except ConfigError as err:
+        raise ConfigError(f"{prefix}: {err}") from err
+
+
 def _domain_propagator(
     domain: DomainConfig, path: str, epoch: datetime, j2: bool, device: torch.device
-) -> tuple[Callable[[torch.Tensor], torch.Tensor], np.ndarray]:
-    """A function from times [S] (s after the epoch) to inertial positions [S, N_k, 3], and the elements [N_k, 6]."""
+) -> tuple[Callable[[torch.Tensor], torch.Tensor], np.ndarray, list[str]]:
+    """A function from times [S] (s after the epoch) to inertial positions [S, N_k, 3], the elements [N_k, 6]
+    and the satellites' names (the TLE names; empty for a Walker pattern)."""
     con = domain.constellation
     if con.source == "tle":
-        try:
+        where = f"{path}.constellation.tle_file={con.tle_file!r}"
+        with _prefixed(where):
             tles = read_tle_file(resolve_data_path(con.tle_file))
-        except (FileNotFoundError, ValueError) as err:
-            raise ConfigError(f"{path}.constellation.tle_file={con.tle_file!r}: {err}") from err
         if len(tles) != con.n_sats:
             raise ConfigError(
-                f"{path}.constellation.tle_file={con.tle_file!r}: holds {len(tles)} satellites "
+                f"{where}: holds {len(tles)} satellites "
                 f"but planes x sats_per_plane = {con.planes} x {con.sats_per_plane} = {con.n_sats}"
             )
         tle_set = TleSet(tles)
+        at_epoch = f"{where} at time.epoch_utc={epoch.isoformat().replace('+00:00', 'Z')!r}"
 
         def tle_positions(times_s: torch.Tensor) -> torch.Tensor:
-            return torch.as_tensor(tle_set.positions_teme_km(epoch, times_s.cpu().numpy()), device=device)
+            with _prefixed(at_epoch):
+                return torch.as_tensor(tle_set.positions_teme_km(epoch, times_s.cpu().numpy()), device=device)
 
-        return tle_positions, tle_set.mean_elements_at(epoch)
+        with _prefixed(at_epoch):
+            elements = tle_set.mean_elements_at(epoch)
+        return tle_positions, elements, tle_set.names
     pattern = WalkerPattern(
         planes=con.planes,
         sats_per_plane=con.sats_per_plane,
@@ -103,7 +117,8 @@ def _domain_propagator(
         arg_perigee_deg=con.arg_perigee_deg,
     )
     elements = pattern.elements()
-    return (lambda times_s: propagate_elements(elements, times_s, j2=j2, device=device)), elements
+    walker = lambda times_s: propagate_elements(elements, times_s, j2=j2, device=device)  # noqa: E731
+    return walker, elements, [""] * con.n_sats
 
 
 def _check_above_margin(elements: np.ndarray, margin_km: float, path: str) -> None:
@@ -116,29 +131,63 @@ def _check_above_margin(elements: np.ndarray, margin_km: float, path: str) -> No
         )
 
 
+def _require_finite(values: torch.Tensor, what: str, where: Callable[[list[int]], tuple[str, str]]) -> None:
+    """Refuse a plan quantity holding a NaN or an infinity: ``where`` turns the first such entry's index into
+    its place (slot, satellite, station or link) and the input that place comes from."""
+    bad = ~torch.isfinite(values)
+    if bool(bad.any()):
+        index = [int(i) for i in torch.nonzero(bad)[0]]
+        place, cause = where(index)
+        raise ConfigError(
+            f"contact plan: {what} is {float(values[tuple(index)])} at {place} "
+            f"({int(bad.sum())} of {bad.numel()} values are not finite); {cause}"
+        )
+
+
 def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> ContactPlan:
     """Propagate every domain, then derive visibility, sunlight, topology and link states."""
     device = torch.device(device)
+    stations = cfg.ground.resolved_stations("ground")  # read first: a bad file fails before any propagation
     epoch = parse_epoch_utc(cfg.time.epoch_utc)
     slot_s, n_slots, sub = cfg.time.slot_s, cfg.time.n_slots, cfg.geometry.sunlight_substeps
     j2 = cfg.geometry.propagator == "j2"
     # samples every slot_s / sub seconds; every sub-th sample is a slot start
     sample_s = torch.arange(n_slots * sub + 1, dtype=torch.float64, device=device) * (slot_s / sub)
 
-    propagators, elements, layouts = [], [], []
+    propagators, elements, layouts, labels, sources = [], [], [], [], []
     offset = 0
     for key, domain in cfg.scenario.domains.items():
         path = f"scenario.domains.{key}"
-        propagate, el = _domain_propagator(domain, path, epoch, j2, device)
+        con = domain.constellation
+        propagate, el, tle_names = _domain_propagator(domain, path, epoch, j2, device)
+        domain_labels = [
+            f"{path} satellite {j} (plane {j // con.sats_per_plane}, slot {j % con.sats_per_plane}"
+            + (f", {name!r})" if name else ")")
+            for j, name in enumerate(tle_names)
+        ]
+        source = f"{path}.constellation" + (f".tle_file={con.tle_file!r}" if con.source == "tle" else "")
+        _require_finite(
+            torch.as_tensor(el),
+            "a mean element",
+            lambda i, labels=domain_labels, source=source: (
+                f"{ELEMENT_NAMES[i[1]]} of {labels[i[0]]}",
+                f"its orbit comes from {source}",
+            ),
+        )
         _check_above_margin(el, cfg.geometry.los_margin_km, path)
         propagators.append(propagate)
         elements.append(el)
-        con = domain.constellation
+        labels += domain_labels
+        sources += [source] * con.n_sats
         layouts.append(
             DomainLayout(con.planes, con.sats_per_plane, con.phasing, con.pattern == "star", offset)
         )
         offset += con.n_sats
     names = [d.name for d in cfg.scenario.domains.values()]
+
+    def at_sample(sample: int, n: int) -> tuple[str, str]:
+        step = f"sub-step {sample % sub} of " if sample % sub else ""
+        return f"{step}slot {sample // sub} of {labels[n]}", f"its orbit comes from {sources[n]}"
 
     # propagate in chunks of slots so that a mega-constellation's sub-slot samples never sit in memory at once
     jd = julian_date(epoch) + sample_s / 86400.0
@@ -148,23 +197,38 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
     for first in range(0, n_slots * sub + 1, chunk):
         times = sample_s[first : first + chunk]
         pos = torch.cat([propagate(times) for propagate in propagators], dim=1)
+        _require_finite(
+            pos, "a satellite position in km", lambda i, first=first: at_sample(first + i[0], i[1])
+        )
         margins.append(shadow_margin_km(pos, sun[first : first + chunk]))
         starts.append(pos[::sub])
     margin = torch.cat(margins)  # [T*sub+1, N]
     windows = margin.unfold(0, sub + 1, sub).permute(0, 2, 1)  # [T, sub+1, N]
     sunlit = sunlit_seconds(windows, slot_s)
+    _require_finite(sunlit, "the sunlit time in s", lambda i: at_sample(i[0] * sub, i[1]))
     pos_eci = torch.cat(starts)[:n_slots].contiguous()  # [T, N, 3] slot starts
     pos_ecef = rotate_inertial_to_earth_fixed(pos_eci, gmst_rad(jd[:-1:sub]))
 
-    stations = cfg.ground.resolved_stations("ground")
     lat = torch.tensor([s.latitude_deg for s in stations], dtype=torch.float64, device=device)
     lon = torch.tensor([s.longitude_deg for s in stations], dtype=torch.float64, device=device)
     alt = torch.tensor([s.altitude_m for s in stations], dtype=torch.float64, device=device)
     station_ecef = geodetic_to_ecef_km(lat, lon, alt)
     elev, slant = elevation_deg(pos_ecef, station_ecef, local_up(lat, lon))
+
+    def from_station(i: list[int]) -> tuple[str, str]:
+        place, orbit = at_sample(i[0] * sub, i[1])
+        station = f"station {stations[i[2]].name!r}"
+        return f"{place} seen from {station}", f"{orbit}, and {station} from the ground settings"
+
+    _require_finite(elev, "the elevation in deg", from_station)
     visible = elev >= cfg.geometry.elevation_mask_deg
     sgl = SglChannel(**cfg.sgl.__dict__)
     sgl_rate = torch.where(visible, sgl.rate_mbps(slant), 0.0).to(torch.float32)
+    _require_finite(
+        sgl_rate,
+        "the SGL rate in Mbps",
+        lambda i: (from_station(i)[0], "the rate comes from the sgl settings"),
+    )
 
     topo = build_topology(layouts, names, cfg.scenario.auxiliary_pairs, pos_eci[0].cpu())
     topo = Topology(**{k: v.to(device) for k, v in topo.__dict__.items()})
@@ -174,6 +238,15 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
     link_range = torch.linalg.vector_norm(r1 - r2, dim=-1)
     budget = LinkBudget(**cfg.links.__dict__)
     link_rate = torch.where(feasible, budget.rate_mbps(link_range), 0.0).to(torch.float32)
+
+    def on_link(i: list[int]) -> tuple[str, str]:
+        a, b = topo.edges[i[1]].tolist()
+        return (
+            f"slot {i[0]} on link {i[1]} between {labels[a]} and {labels[b]}",
+            "the rate comes from the links settings",
+        )
+
+    _require_finite(link_rate, "the ISL/IDL rate in Mbps", on_link)
 
     return ContactPlan(
         epoch=epoch,
