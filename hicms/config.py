@@ -7,6 +7,7 @@ fails before any work starts with an error that names the key path and the value
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -259,17 +260,28 @@ class StationConfig:
     source: str = ""
 
     def validate(self, path: str) -> None:
+        def key(name: str) -> str:
+            return f"{path}.{name}" if path else name
+
+        require(self.name.strip() != "", key("name"), self.name, "a station needs a name")
         require(
             -90.0 <= self.latitude_deg <= 90.0,
-            f"{path}.latitude_deg",
+            key("latitude_deg"),
             self.latitude_deg,
             "must lie in [-90, 90]",
         )
         require(
             -180.0 <= self.longitude_deg <= 360.0,
-            f"{path}.longitude_deg",
+            key("longitude_deg"),
             self.longitude_deg,
             "must lie in [-180, 360]",
+        )
+        # metres above the WGS84 ellipsoid: from below the Dead Sea shore (-430 m) to above Everest (8849 m)
+        require(
+            -500.0 <= self.altitude_m <= 9000.0,
+            key("altitude_m"),
+            self.altitude_m,
+            "must lie in [-500, 9000] (metres above the WGS84 ellipsoid, not km)",
         )
 
 
@@ -281,6 +293,13 @@ class GroundConfig:
     stations: list[StationConfig] = field(default_factory=list)
     # antennas per station usable at once in one slot; null = unlimited (the paper sets none)
     antennas_per_station: int | None = None
+    # a stations file's columns: these, and optionally "source"
+    STATION_COLUMNS: typing.ClassVar[tuple[str, ...]] = (
+        "name",
+        "latitude_deg",
+        "longitude_deg",
+        "altitude_m",
+    )
 
     def validate(self, path: str) -> None:
         require(
@@ -289,6 +308,13 @@ class GroundConfig:
             self.stations,
             "give stations_file or a non-empty stations list",
         )
+        repeat = self._repeated_name(self.stations)
+        if repeat is not None:
+            first, again = repeat
+            raise ConfigError(
+                f"{path}.stations[{again}].name={self.stations[again].name!r}: station names must be unique "
+                f"(also {path}.stations[{first}])"
+            )
         if self.antennas_per_station is not None:
             require(
                 self.antennas_per_station > 0,
@@ -297,31 +323,74 @@ class GroundConfig:
                 "must be a positive count or null",
             )
 
+    @staticmethod
+    def _repeated_name(stations: list[StationConfig]) -> tuple[int, int] | None:
+        """Indices (first, repeat) of the first station name given twice, or None."""
+        first: dict[str, int] = {}
+        for i, station in enumerate(stations):
+            if station.name in first:
+                return first[station.name], i
+            first[station.name] = i
+        return None
+
     def resolved_stations(self, path: str) -> list[StationConfig]:
+        """The stations, inline or read from ``stations_file``: a CSV whose header names STATION_COLUMNS (and
+        optionally ``source``), then one station a row. Errors name the file, the line and the fault."""
         if self.stations:
             return self.stations
         import csv
 
         file = resolve_data_path(self.stations_file)
         require(file.is_file(), f"{path}.stations_file", self.stations_file, "file not found")
-        with file.open() as fh:
-            rows = list(csv.DictReader(fh))
+        known = (*self.STATION_COLUMNS, "source")
+
+        def fail(line: int, why: str) -> typing.NoReturn:
+            raise ConfigError(f"{path}.stations_file={self.stations_file!r}: {file}:{line}: {why}")
+
+        try:
+            with file.open(newline="", encoding="utf-8") as fh:
+                reader = csv.DictReader(fh, skipinitialspace=True)
+                header = list(reader.fieldnames or [])
+                rows = [(reader.line_num, row) for row in reader]
+        except (UnicodeDecodeError, csv.Error) as err:
+            fail(1, f"not a readable CSV file ({err})")
+        columns = f"the columns are {', '.join(self.STATION_COLUMNS)} and optionally source"
+        if not header:
+            fail(1, f"an empty file: a stations file starts with a header line ({columns})")
+        missing = [c for c in self.STATION_COLUMNS if c not in header]
+        if missing:
+            fail(1, f"the header lacks column {missing[0]!r} ({columns})")
+        unknown = [c for c in header if c not in known]
+        if unknown:
+            fail(1, f"the header names an unknown column {unknown[0]!r} ({columns})")
+        repeated = [c for c in header if header.count(c) > 1]
+        if repeated:
+            fail(1, f"the header names column {repeated[0]!r} twice")
+        if not rows:
+            fail(1, "a header and no station: a ground network needs at least one")
         out = []
-        for i, row in enumerate(rows):
+        for i, (line, row) in enumerate(rows):
+            extra = row.pop(None, [])
+            given = [v for v in row.values() if v is not None]
+            if extra or len(given) < len(header):
+                fail(line, f"row {i + 1} has {len(given) + len(extra)} fields, the header {len(header)}")
+            data = dict(row)
+            for column in ("latitude_deg", "longitude_deg", "altitude_m"):
+                try:
+                    data[column] = float(row[column])
+                except ValueError:
+                    fail(line, f"station {row['name']!r}: {column}={row[column]!r}: not a number")
             try:
-                values = {k: row[k] for k in ("name", "latitude_deg", "longitude_deg", "altitude_m")}
-                data = dict(
-                    values,
-                    latitude_deg=float(values["latitude_deg"]),
-                    longitude_deg=float(values["longitude_deg"]),
-                    altitude_m=float(values["altitude_m"]),
-                    source=row.get("source", ""),
-                )
-            except (KeyError, ValueError) as err:
-                raise ConfigError(
-                    f"{path}.stations_file={self.stations_file!r}: row {i + 1} unreadable ({err})"
-                ) from err
-            out.append(build(StationConfig, data, f"{path}.stations_file[{i}]"))
+                out.append(build(StationConfig, data, ""))
+            except ConfigError as err:
+                fail(line, f"station {row['name']!r}: {err}")
+        repeat = self._repeated_name(out)
+        if repeat is not None:
+            first, again = repeat
+            fail(
+                rows[again][0],
+                f"station name {out[again].name!r} appears twice (first at line {rows[first][0]})",
+            )
         return out
 
 
@@ -359,10 +428,11 @@ class GeometryConfig:
             "must be 'kepler' or 'j2'",
         )
         require(
-            -90.0 <= self.elevation_mask_deg < 90.0,
+            0.0 <= self.elevation_mask_deg < 90.0,
             f"{path}.elevation_mask_deg",
             self.elevation_mask_deg,
-            "must lie in [-90, 90)",
+            "must lie in [0, 90): below 0 deg the Earth blocks the line of sight, and from 90 deg up no "
+            "satellite is ever visible",
         )
         require(self.los_margin_km >= 0, f"{path}.los_margin_km", self.los_margin_km, "must be >= 0")
         require(
@@ -409,8 +479,8 @@ class SglConfig:
         require(
             self.model in ("fixed", "shannon"), f"{path}.model", self.model, "must be 'fixed' or 'shannon'"
         )
-        require(self.fixed_rate_mbps > 0, f"{path}.fixed_rate_mbps", self.fixed_rate_mbps, "must be > 0")
-        require(self.bandwidth_hz > 0, f"{path}.bandwidth_hz", self.bandwidth_hz, "must be > 0")
+        for name in ("fixed_rate_mbps", "tx_power_w", "frequency_hz", "bandwidth_hz", "noise_temperature_k"):
+            require(getattr(self, name) > 0, f"{path}.{name}", getattr(self, name), "must be > 0")
 
 
 @dataclass
@@ -472,8 +542,13 @@ class PriorityConfig:
             self.attribute_order,
             f"must order exactly {PRIORITY_ATTRIBUTES}",
         )
+        require(
+            sorted(self.values) == sorted(MISSION_TYPES),
+            f"{path}.values",
+            sorted(self.values),
+            f"needs values for exactly {MISSION_TYPES}",
+        )
         for kind in MISSION_TYPES:
-            require(kind in self.values, f"{path}.values", sorted(self.values), f"needs values for {kind}")
             got = self.values[kind]
             require(
                 sorted(got) == sorted(PRIORITY_ATTRIBUTES),
@@ -481,6 +556,13 @@ class PriorityConfig:
                 got,
                 f"needs exactly {PRIORITY_ATTRIBUTES}",
             )
+            for name, value in got.items():
+                require(
+                    0.0 <= value < math.inf,
+                    f"{path}.values.{kind}.{name}",
+                    value,
+                    "must be a finite number >= 0 (higher is more urgent)",
+                )
 
 
 @dataclass
@@ -555,6 +637,24 @@ class ResourceConfig:
             f"{path}.initial_battery_fraction",
             self.initial_battery_fraction,
             "must lie in [0, 1]",
+        )
+
+    def check_volume_fits(
+        self, key: str, volume_gbit: float, domain: str, has_cs: bool, has_ncs: bool
+    ) -> None:
+        """Refuse a mission volume above the storage of a satellite of ``domain`` that it may arise on (the
+        domain holds cross-domain satellites if ``has_cs``, others if ``has_ncs``): each such mission would be
+        dropped on arrival (eq. Storage)."""
+        stores = [(self.ncs_storage_gbit, "non-cross-domain")] if has_ncs else []
+        stores += [(self.cs_storage_gbit, "cross-domain")] if has_cs else []
+        storage, kind = min(stores)
+        require(
+            volume_gbit <= storage,
+            key,
+            volume_gbit,
+            f"must be <= {storage:g} Gbit, the storage of domain {domain}'s {kind} satellites (NCS: "
+            f"resources.ncs_storage_gbit={self.ncs_storage_gbit:g}, CS: resources.cs_storage_gbit="
+            f"{self.cs_storage_gbit:g}): a larger mission is dropped on arrival",
         )
 
 

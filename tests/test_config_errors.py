@@ -79,7 +79,10 @@ def test_station_file_with_a_bad_latitude(tmp_path):
     csv = tmp_path / "stations.csv"
     csv.write_text("name,latitude_deg,longitude_deg,altitude_m\nPole,-91.5,0.0,0.0\n")
     message = plan_error([f"ground.stations_file={csv}"])
-    assert re.search(r"ground\.stations_file\[0\]\.latitude_deg=-91\.5: must lie in \[-90, 90\]", message)
+    assert (
+        message
+        == f"ground.stations_file={str(csv)!r}: {csv}:2: station 'Pole': latitude_deg=-91.5: must lie in [-90, 90]"
+    )
 
 
 def test_config_error_is_a_value_error():

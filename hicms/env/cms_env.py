@@ -69,6 +69,17 @@ class CmsEnv(EnvBase):
                 )
         self.domains = domains
         self.classes = mission_classes(domains, plan.n_slots, setup.missions, setup.mode.burst)
+        sat_domain, is_cs = plan.topology.sat_domain.cpu(), plan.topology.sat_is_cs.cpu()
+        for mc in self.classes:
+            name = domains[mc.domain].name
+            kinds = is_cs[sat_domain == mc.domain]
+            setup.resources.check_volume_fits(
+                "mode.burst.volume_gbit" if mc.burst else f"domain {name}'s missions.volume_gbit",
+                mc.volume_gbit,
+                name,
+                has_cs=bool(kinds.any()),
+                has_ncs=not bool(kinds.all()),
+            )
         self.tables: StaticTables = build_tables(
             self.plan, setup, self.classes, self._sgl_reference_rate(), device
         )
