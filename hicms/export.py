@@ -4,22 +4,26 @@ Command line (any scenario, any Hydra override)::
 
     python -m hicms.export scenario=k3 export.dir=outputs/k3
 
-writes ``contact_plan.npz`` and ``contact_plan.txt`` into ``export.dir`` (resolved against the directory the
-command was started from); nothing else is written. From Python::
+writes ``contact_plan.npz``, ``contact_plan.txt`` and, last, ``manifest.json`` (the two files' SHA-256
+digests and the scenario) into ``export.dir`` (resolved against the directory the command was started from);
+nothing else is written. From Python::
 
     from hicms.config import compose, plan_config
     from hicms.network.contact_plan import build_contact_plan
-    from hicms.export import read_ion, write_ion, write_npz
+    from hicms.export import export_plan, read_ion, verified_manifest
 
     plan = build_contact_plan(plan_config(compose(["scenario=k2"])))
-    write_ion(plan, "k2.txt")
-    ion = read_ion("k2.txt")  # per-slot rates of every directed node pair
+    export_plan(plan, "k2", scenario="k2")
+    verified_manifest("k2")  # the manifest, once the files are checked against it
+    ion = read_ion("k2/contact_plan.txt")  # per-slot rates of every directed node pair
 
 ION numbering: satellites are nodes 1..N in the npz order, stations N+1..N+G. See docs/contact_plan.md.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import math
 import os
@@ -35,7 +39,7 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
-from hicms.config import apply_runtime, plan_config
+from hicms.config import ConfigError, apply_runtime, plan_config
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 from hicms.physics.constants import EARTH_RADIUS_KM, SPEED_OF_LIGHT_KM_S
 
@@ -43,6 +47,8 @@ log = logging.getLogger(__name__)
 
 NPZ_NAME = "contact_plan.npz"
 ION_NAME = "contact_plan.txt"
+MANIFEST_NAME = "manifest.json"
+MANIFEST_FORMAT = "hicms contact plan export"
 # the npz holds exactly these keys (docs/contact_plan.md)
 NPZ_KEYS = (
     "epoch_utc",
@@ -347,18 +353,84 @@ def _slot_of(token: str, slot_s: float) -> int:
     return index
 
 
-def export_plan(plan: ContactPlan, directory: str | Path) -> tuple[Path, Path]:
-    """Write ``contact_plan.npz`` and ``contact_plan.txt`` into ``directory``."""
+def export_dir(directory: str | Path) -> Path:
+    """``directory`` made ready for an export before any work: an existing folder or a new one, and writable;
+    a ConfigError naming ``export.dir`` otherwise."""
     directory = Path(directory)
-    return write_npz(plan, directory / NPZ_NAME), write_ion(plan, directory / ION_NAME)
+    key = f"export.dir={str(directory)!r}"
+    if directory.exists() and not directory.is_dir():
+        raise ConfigError(f"{key}: an existing file, not a folder")
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+    except OSError as err:
+        raise ConfigError(f"{key}: cannot be created or written ({err.strerror or err})") from err
+    return directory
+
+
+def sha256_of(path: Path) -> str:
+    with path.open("rb") as fh:
+        return hashlib.file_digest(fh, "sha256").hexdigest()
+
+
+def export_plan(plan: ContactPlan, directory: str | Path, scenario: str) -> tuple[Path, Path, Path]:
+    """Write ``contact_plan.npz``, ``contact_plan.txt`` and then ``manifest.json`` into ``directory``.
+
+    An earlier manifest is removed before anything is written, and the new one, holding each file's SHA-256
+    digest, is written last: an export cut short leaves no manifest, so none vouches for a mismatched pair.
+    """
+    directory = export_dir(directory)
+    manifest = directory / MANIFEST_NAME
+    manifest.unlink(missing_ok=True)
+    npz, txt = write_npz(plan, directory / NPZ_NAME), write_ion(plan, directory / ION_NAME)
+    content = {
+        "format": MANIFEST_FORMAT,
+        "scenario": scenario,
+        "domains": plan.domain_names,
+        "epoch_utc": epoch_iso(plan),
+        "slot_s": plan.slot_s,
+        "n_slots": plan.n_slots,
+        "n_satellites": plan.n_sats,
+        "n_stations": plan.n_stations,
+        "files": {p.name: {"bytes": p.stat().st_size, "sha256": sha256_of(p)} for p in (npz, txt)},
+    }
+    with _atomic_open(manifest, "w") as fh:
+        fh.write(json.dumps(content, indent=2) + "\n")
+    return npz, txt, manifest
+
+
+def verified_manifest(directory: str | Path) -> dict:
+    """The manifest of a complete export in ``directory``, after checking each file it lists against its
+    size and SHA-256 digest; a ConfigError if the manifest is absent (an export cut short or still running)
+    or a file is missing or differs (a file replaced after the export)."""
+    directory = Path(directory)
+    path = directory / MANIFEST_NAME
+    if not path.is_file():
+        raise ConfigError(f"{path}: no manifest: not a complete export (cut short, or still being written)")
+    try:
+        manifest = json.loads(path.read_text())
+        files = {name: (entry["bytes"], entry["sha256"]) for name, entry in manifest["files"].items()}
+        ok = manifest["format"] == MANIFEST_FORMAT and set(files) == {NPZ_NAME, ION_NAME}
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
+        raise ConfigError(f"{path}: not a manifest written by hicms.export ({err!r})") from err
+    if not ok:
+        raise ConfigError(f"{path}: not a manifest written by hicms.export (its format or file list differs)")
+    for name, (size, digest) in files.items():
+        file = directory / name
+        if not file.is_file():
+            raise ConfigError(f"{file}: listed in {MANIFEST_NAME} but missing")
+        if file.stat().st_size != size or sha256_of(file) != digest:
+            raise ConfigError(f"{file}: differs from its SHA-256 digest in {MANIFEST_NAME} (a torn export)")
+    return manifest
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     apply_runtime(cfg)
-    directory = Path(hydra.utils.to_absolute_path(cfg.export.dir))
+    directory = export_dir(hydra.utils.to_absolute_path(cfg.export.dir))
     plan = build_contact_plan(plan_config(cfg), device=cfg.device).to("cpu")
-    npz, txt = export_plan(plan, directory)
+    npz, txt, manifest = export_plan(plan, directory, cfg.scenario.name)
     log.info(
         "%s: %d satellites, %d stations, %d links, %d slots of %g s",
         cfg.scenario.name,
@@ -368,12 +440,13 @@ def main(cfg: DictConfig) -> None:
         plan.n_slots,
         plan.slot_s,
     )
-    log.info("wrote %s and %s", npz, txt)
+    log.info("wrote %s, %s and %s", npz, txt, manifest)
 
 
-# The run folder is the export folder and Hydra adds nothing to it (no .hydra/ record, log to stdout only);
-# an explicit override of any of these on the command line wins.
-HYDRA_DEFAULTS = ("hydra.run.dir=${export.dir}", "hydra.output_subdir=null", "hydra/job_logging=stdout")
+# Hydra's run folder is the starting directory (it exists) and Hydra writes nothing there (no .hydra/ record,
+# the log on stdout), so export.dir meets export_dir's checks first; an explicit override on the command line
+# wins.
+HYDRA_DEFAULTS = ("hydra.run.dir=.", "hydra.output_subdir=null", "hydra/job_logging=stdout")
 
 
 def with_hydra_defaults(argv: list[str]) -> list[str]:

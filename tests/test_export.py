@@ -1,8 +1,12 @@
-"""Contact-plan export: the npz's keys, dtypes and shapes, the ION file read back to the links, the CLI."""
+"""Contact-plan export: the npz's keys, dtypes and shapes, the ION file read back to the links, the manifest
+that ties them into one unit, the CLI."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,8 +15,8 @@ import numpy as np
 import pytest
 
 from hicms import export
-from hicms.config import compose, plan_config
-from hicms.export import read_ion, write_ion, write_npz
+from hicms.config import ConfigError, compose, plan_config
+from hicms.export import read_ion, verified_manifest, write_ion, write_npz
 from hicms.network.contact_plan import build_contact_plan
 
 C_KM_S = 299792.458
@@ -56,11 +60,11 @@ def plan():
 @pytest.fixture(scope="module")
 def files(plan, tmp_path_factory):
     directory = tmp_path_factory.mktemp("k3")
-    return export.export_plan(plan, directory)
+    return export.export_plan(plan, directory, "k3")
 
 
 def test_npz_holds_exactly_the_documented_keys(plan, files):
-    npz_path, _ = files
+    npz_path, _, _ = files
     layout = expected_layout(plan.n_slots, plan.n_sats, plan.n_stations, plan.topology.edges.shape[0])
     with np.load(npz_path) as data:  # no pickles: every entry is a plain array
         assert sorted(data.files) == sorted(layout)
@@ -81,7 +85,7 @@ def test_npz_holds_exactly_the_documented_keys(plan, files):
 
 
 def test_ion_file_parses_back_to_the_npz_links(files):
-    npz_path, txt_path = files
+    npz_path, txt_path, _ = files
     ion = read_ion(txt_path)
     with np.load(npz_path) as data:
         feasible, rate_mbps = data["link_feasible"], data["link_rate_mbps"]
@@ -116,7 +120,7 @@ def contact_lines(path: Path) -> list[tuple[int, int, int, int, int]]:
 
 
 def test_ion_contacts_are_maximal_merged_runs(files):
-    npz_path, txt_path = files
+    npz_path, txt_path, _ = files
     contacts = sorted(contact_lines(txt_path))
     for prev, cur in zip(contacts, contacts[1:], strict=False):
         if prev[:2] == cur[:2]:
@@ -192,9 +196,115 @@ def test_cli_exports_into_export_dir(tmp_path):
     out = tmp_path / "out"
     # export.dir is resolved against the starting directory, and nothing else is written anywhere
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
-    assert sorted(p.name for p in out.iterdir()) == ["contact_plan.npz", "contact_plan.txt"]
+    assert sorted(p.name for p in out.iterdir()) == ["contact_plan.npz", "contact_plan.txt", "manifest.json"]
+    assert verified_manifest(out)["scenario"] == "k2"
     with np.load(out / "contact_plan.npz") as data:
         assert data["sat_domain"].shape == (66 + 48,) and int(data["n_slots"]) == 24
     ion = read_ion(out / "contact_plan.txt")
     assert (ion.n_sats, ion.n_stations, ion.n_slots) == (114, 10, 24)
     assert "wrote" in result.stdout
+
+
+def test_cli_refuses_an_export_dir_that_is_a_file(tmp_path):
+    (tmp_path / "taken").write_text("not a folder")
+    result = subprocess.run(
+        [sys.executable, "-m", "hicms.export", "scenario=k2", "export.dir=taken", "time.n_slots=2"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode != 0
+    assert f"export.dir='{tmp_path / 'taken'}': an existing file, not a folder" in result.stderr
+    assert (tmp_path / "taken").read_text() == "not a folder"
+
+
+@pytest.fixture(scope="module")
+def small_plans():
+    """Two different small plans (another epoch), so that a torn export mixes files of two runs."""
+    base = ["scenario=k2", "time.n_slots=2"]
+    return (
+        build_contact_plan(plan_config(compose(base))),
+        build_contact_plan(plan_config(compose([*base, "time.epoch_utc=2022-10-16T04:00:00Z"]))),
+    )
+
+
+def test_manifest_records_the_digest_of_each_file_and_the_scenario(small_plans, tmp_path):
+    npz, txt, manifest = export.export_plan(small_plans[0], tmp_path, "k2")
+    content = json.loads(manifest.read_text())
+    assert content["scenario"] == "k2" and content["domains"] == ["D1", "D2"]
+    assert (content["n_slots"], content["n_satellites"], content["n_stations"]) == (2, 114, 10)
+    assert content["epoch_utc"] == "2022-10-15T04:00:00Z"
+    for path in (npz, txt):
+        entry = content["files"][path.name]
+        assert entry["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+        assert entry["bytes"] == path.stat().st_size
+    assert verified_manifest(tmp_path) == content
+    assert sorted(os.listdir(tmp_path)) == ["contact_plan.npz", "contact_plan.txt", "manifest.json"]
+
+
+def test_no_manifest_while_an_export_is_in_progress(small_plans, tmp_path, monkeypatch):
+    export.export_plan(small_plans[0], tmp_path, "k2")
+    seen = []
+    write_npz_really = export.write_npz
+
+    def watched(plan, path):
+        seen.append((tmp_path / export.MANIFEST_NAME).exists())
+        return write_npz_really(plan, path)
+
+    monkeypatch.setattr(export, "write_npz", watched)
+    export.export_plan(small_plans[1], tmp_path, "k2")
+    assert seen == [False]  # the earlier manifest is gone before the first new file is written
+    assert verified_manifest(tmp_path)["epoch_utc"] == "2022-10-16T04:00:00Z"
+
+
+def test_a_torn_export_leaves_no_manifest_vouching_for_it(small_plans, tmp_path, monkeypatch):
+    """Regression (issue 18): a killed export into a folder holding an older one left the new npz beside the
+    old ION text with nothing to tell them apart."""
+    export.export_plan(small_plans[0], tmp_path, "k2")
+    old_txt = (tmp_path / export.ION_NAME).read_bytes()
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(export, "write_ion", killed)
+    with pytest.raises(KeyboardInterrupt):
+        export.export_plan(small_plans[1], tmp_path, "k2")
+    # the new npz sits beside the old ION text, and no manifest vouches for the pair
+    assert sorted(os.listdir(tmp_path)) == ["contact_plan.npz", "contact_plan.txt"]
+    assert (tmp_path / export.ION_NAME).read_bytes() == old_txt
+    with np.load(tmp_path / export.NPZ_NAME) as data:
+        assert str(data["epoch_utc"]) == "2022-10-16T04:00:00Z"
+    with pytest.raises(ConfigError, match=r"manifest\.json: no manifest: not a complete export"):
+        verified_manifest(tmp_path)
+
+
+def test_verified_manifest_names_a_file_that_differs(small_plans, tmp_path):
+    export.export_plan(small_plans[0], tmp_path, "k2")
+    write_ion(small_plans[1], tmp_path / export.ION_NAME)  # replaced after the export
+    with pytest.raises(
+        ConfigError, match=r"contact_plan\.txt: differs from its SHA-256 digest in manifest\.json"
+    ):
+        verified_manifest(tmp_path)
+    (tmp_path / export.ION_NAME).unlink()
+    with pytest.raises(ConfigError, match=r"contact_plan\.txt: listed in manifest\.json but missing"):
+        verified_manifest(tmp_path)
+    (tmp_path / export.MANIFEST_NAME).write_text("{}")
+    with pytest.raises(ConfigError, match="not a manifest written by hicms.export"):
+        verified_manifest(tmp_path)
+
+
+@pytest.mark.parametrize("case", ["file", "under_a_file"])
+def test_export_dir_is_checked_before_any_work(small_plans, tmp_path, case):
+    taken = tmp_path / "taken"
+    taken.write_text("x")
+    directory = taken if case == "file" else taken / "plans"
+    why = "an existing file, not a folder" if case == "file" else "cannot be created or written"
+    with pytest.raises(ConfigError, match=f"export.dir='{re.escape(str(directory))}': {why}"):
+        export.export_plan(small_plans[0], directory, "k2")
+    assert sorted(os.listdir(tmp_path)) == ["taken"]
+
+
+def test_export_dir_is_created_when_absent(small_plans, tmp_path):
+    export.export_plan(small_plans[0], tmp_path / "a" / "b", "k2")
+    assert verified_manifest(tmp_path / "a" / "b")["scenario"] == "k2"
