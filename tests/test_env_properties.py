@@ -254,7 +254,8 @@ def test_specs_pass_check_env_specs(scenario, mode, structure):
     structure=st.sampled_from(ACTION_STRUCTURES),
     seed=st.integers(0, 10_000),
     batch=st.integers(1, 3),
-    ncs_storage=st.sampled_from([2.0, 6.0, 60.0]),
+    # the smallest holds one of D2's 3 Gbit missions (a larger volume than a storage is refused)
+    ncs_storage=st.sampled_from([3.0, 6.0, 60.0]),
     ncs_battery_kj=st.sampled_from([3.0, 6.0, 100.0]),
     initial=st.sampled_from([0.3, 1.0]),
     load=st.sampled_from([1.0, 8.0]),
