@@ -92,9 +92,7 @@ class OutputFolders(Callback):
     prints its message and exits with status 2 itself."""
 
     def on_run_start(self, config: Any, **kwargs: Any) -> None:
-        folder = config.hydra.run.dir
-        exported = config.get("export", {}).get("dir")
-        self._check("export.dir" if exported is not None and folder == exported else "hydra.run.dir", folder)
+        self._check("hydra.run.dir", config.hydra.run.dir)
 
     def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
         self._check("hydra.sweep.dir", config.hydra.sweep.dir)

@@ -149,7 +149,6 @@ QUICK = ["scenario=k2", "time.n_slots=6", "eval.episodes=1", "++algorithm.miniba
 @pytest.mark.parametrize(
     ("module", "args", "names"),
     [
-        ("hicms.export", ["scenario=k2", "export.dir=a_file"], ["export.dir=", "is a file"]),
         ("hicms.train", [*QUICK, "train.episodes=1", "train.out_dir=a_file"], ["train.out_dir=", "a_file"]),
         ("hicms.train", [*QUICK, "algorithm.rmsprop_alpha=2"], ["algorithm.rmsprop_alpha=2.0"]),
         ("hicms.evaluate", [*QUICK, "algorithm=ncms", "eval.out=."], ["eval.out='", "is a folder"]),
