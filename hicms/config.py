@@ -112,6 +112,8 @@ def _coerce(hint: Any, value: Any, path: str) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{path}={value!r}: expected a number")
+        if not math.isfinite(value):
+            raise ConfigError(f"{path}={value!r}: expected a finite number")
         return float(value)
     if hint is int:
         # a whole float is its integer (``3.0`` from a sweep's arithmetic or a YAML file); job identities
@@ -457,6 +459,7 @@ class LinkConfig:
     def validate(self, path: str) -> None:
         for name in ("tx_power_w", "frequency_hz", "noise_temperature_k"):
             require(getattr(self, name) > 0, f"{path}.{name}", getattr(self, name), "must be > 0")
+        require(self.margin_db >= 0, f"{path}.margin_db", self.margin_db, "a link margin must be >= 0 dB")
         require(
             0 < self.min_rate_mbps <= self.max_rate_mbps,
             f"{path}.min_rate_mbps",
@@ -483,6 +486,12 @@ class SglConfig:
         )
         for name in ("fixed_rate_mbps", "tx_power_w", "frequency_hz", "bandwidth_hz", "noise_temperature_k"):
             require(getattr(self, name) > 0, f"{path}.{name}", getattr(self, name), "must be > 0")
+        require(
+            self.propagation_loss_db >= 0,
+            f"{path}.propagation_loss_db",
+            self.propagation_loss_db,
+            "a loss must be >= 0 dB",
+        )
 
 
 @dataclass

@@ -299,7 +299,7 @@ def read_ion(path: str | Path) -> IonPlan:
         commands.append((number, text.split()))
     missing = [k for k in ("slot_s", "n_slots", "n_satellites", "n_stations") if k not in meta]
     if missing:
-        raise ValueError(f"{path}: header lacks '# {missing[0]}: ...' (not a plan written by hicms.export)")
+        raise ConfigError(f"{path}: header lacks '# {missing[0]}: ...' (not a plan written by hicms.export)")
     plan = IonPlan(
         slot_s=float(meta["slot_s"]),
         n_slots=int(meta["n_slots"]),
@@ -310,17 +310,17 @@ def read_ion(path: str | Path) -> IonPlan:
     for number, tokens in commands:
         where = f"{path}:{number}"
         if len(tokens) != 7 or tokens[0] != "a" or tokens[1] not in tables:
-            raise ValueError(f"{where}: expected 'a contact|range +START +STOP FROM TO VALUE', got {tokens}")
+            raise ConfigError(f"{where}: expected 'a contact|range +START +STOP FROM TO VALUE', got {tokens}")
         try:
             first, stop = (_slot_of(tok, plan.slot_s) for tok in tokens[2:4])
             src, dst, value = int(tokens[4]), int(tokens[5]), int(tokens[6])
         except ValueError as err:
-            raise ValueError(f"{where}: {err}") from err
+            raise ConfigError(f"{where}: {err}") from err
         if not 0 <= first < stop <= plan.n_slots:
-            raise ValueError(f"{where}: slots [{first}, {stop}) outside [0, {plan.n_slots})")
+            raise ConfigError(f"{where}: slots [{first}, {stop}) outside [0, {plan.n_slots})")
         series = tables[tokens[1]].setdefault((src, dst), np.full(plan.n_slots, -1, dtype=np.int64))
         if (series[first:stop] >= 0).any():
-            raise ValueError(f"{where}: overlaps an earlier {tokens[1]} from node {src} to node {dst}")
+            raise ConfigError(f"{where}: overlaps an earlier {tokens[1]} from node {src} to node {dst}")
         series[first:stop] = value
     return plan
 
@@ -328,11 +328,11 @@ def read_ion(path: str | Path) -> IonPlan:
 def _slot_of(token: str, slot_s: float) -> int:
     """A ``+SECONDS`` relative time to its slot boundary index; it must lie on a boundary."""
     if not token.startswith("+"):
-        raise ValueError(f"time {token!r} is not relative (+SECONDS)")
+        raise ConfigError(f"time {token!r} is not relative (+SECONDS)")
     slots = float(token[1:]) / slot_s
     index = round(slots)
     if not math.isclose(slots, index, abs_tol=1e-6):
-        raise ValueError(f"time {token!r} is not a multiple of slot_s={slot_s}")
+        raise ConfigError(f"time {token!r} is not a multiple of slot_s={slot_s}")
     return index
 
 

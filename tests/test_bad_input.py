@@ -89,6 +89,13 @@ def small_plan():
             "checkpoint=None: algorithm=hicms is learned: give checkpoint=PATH",
         ),
         (["bound.method=guess"], "bound", "bound.method='guess': must be one of"),
+        (
+            ["resources.harvest_power_w=inf"],
+            "train",
+            "resources.harvest_power_w=inf: expected a finite number",
+        ),
+        (["links.margin_db=-3"], "train", "links.margin_db=-3.0: a link margin must be >= 0 dB"),
+        (["sgl.propagation_loss_db=-1"], "train", "sgl.propagation_loss_db=-1.0: a loss must be >= 0 dB"),
     ],
 )
 def test_every_bad_value_is_named_before_any_work(overrides, entry, message):
