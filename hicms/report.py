@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
 from hydra.errors import HydraException
 from omegaconf import OmegaConf
 
@@ -156,12 +157,21 @@ def _from_config(path: Path) -> dict[str, Any]:
         return {}
 
 
+POINT_FIELDS = ("experiment", "algorithm", "seed", "x", "panel", "spec")
+
+
+def read_yaml(path: Path) -> Any:
+    """A small YAML file as plain data, through libyaml when present (Hydra's record of every job is read)."""
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    return yaml.load(path.read_text(), Loader=loader)
+
+
 def read_job(root: Path, job_dir: Path) -> Job | None:
     """The job in ``job_dir``, or None when the folder is not an experiment job (e.g. a bound run)."""
     hydra_dir = job_dir / ".hydra"
     overrides: list[str] = []
     if (hydra_dir / "overrides.yaml").is_file():
-        overrides = [str(o) for o in OmegaConf.load(hydra_dir / "overrides.yaml")]
+        overrides = [str(o) for o in read_yaml(hydra_dir / "overrides.yaml") or []]
     result, status, error = None, NO_RESULT, None
     result_path = job_dir / RESULT_FILE
     if result_path.is_file():
@@ -171,7 +181,11 @@ def read_job(root: Path, job_dir: Path) -> Job | None:
             error = None if status == OK else str(result.get("error", "no error recorded"))
         except (ValueError, AttributeError) as err:  # not JSON, not text, or not a mapping
             result, status, error = None, UNREADABLE, f"{result_path}: {err}"
-    info = _from_config(hydra_dir / "config.yaml") if (hydra_dir / "config.yaml").is_file() else {}
+    # a result records its point (hicms.experiment.point_of); the saved config, slow to parse, is read only for
+    # a job without one
+    recorded = result is not None and all(k in result for k in POINT_FIELDS)
+    config = hydra_dir / "config.yaml"
+    info = _from_config(config) if config.is_file() and not recorded else {}
     if result is not None:
         overrides = overrides or [str(o) for o in result.get("overrides", [])]
         info.update(
@@ -204,8 +218,9 @@ def read_job(root: Path, job_dir: Path) -> Job | None:
     )
 
 
-def planned_jobs(multirun_yaml: Path) -> list[tuple[str, ...]]:
-    """Every job's overrides as the sweep that wrote ``multirun_yaml`` launched them (Hydra's basic sweeper).
+def planned_jobs(multirun: dict[str, Any]) -> list[tuple[str, ...]]:
+    """Every job's overrides as the sweep whose ``multirun.yaml`` holds ``multirun`` launched them (Hydra's
+    basic sweeper).
 
     An empty list when the sweep cannot be expanded here (another sweeper, or a config group gone)."""
     from hydra import initialize_config_dir
@@ -214,11 +229,11 @@ def planned_jobs(multirun_yaml: Path) -> list[tuple[str, ...]]:
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     try:
-        cfg = OmegaConf.load(multirun_yaml)
-        if not str(OmegaConf.select(cfg, "hydra.sweeper._target_", default="")).endswith("BasicSweeper"):
+        hydra = multirun["hydra"]
+        if not str(hydra["sweeper"].get("_target_", "")).endswith("BasicSweeper"):
             return []
-        params = OmegaConf.to_container(OmegaConf.select(cfg, "hydra.sweeper.params") or {}, resolve=False)
-        task = [str(o) for o in OmegaConf.select(cfg, "hydra.overrides.task", default=[])]
+        params = hydra["sweeper"].get("params") or {}
+        task = [str(o) for o in hydra["overrides"].get("task") or []]
         arguments = [f"{k}={v}" for k, v in params.items()] + task
         GlobalHydra.instance().clear()
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
@@ -256,8 +271,9 @@ def gather(root: Path) -> list[Job]:
     for multirun in files["multirun.yaml"]:
         sweep = _rel(root, multirun.parent)
         have = {frozenset(j.overrides) for j in jobs if j.sweep == sweep}
-        experiment = OmegaConf.select(OmegaConf.load(multirun), "experiment.name", default=None)
-        for num, overrides in enumerate(planned_jobs(multirun)):
+        record = read_yaml(multirun) or {}
+        experiment = (record.get("experiment") or {}).get("name")
+        for num, overrides in enumerate(planned_jobs(record)):
             name = override_value(overrides, "experiment") or experiment
             if frozenset(overrides) in have or name is None:
                 continue
