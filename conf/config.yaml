@@ -116,6 +116,15 @@ env:
   # individual (the paper: each agent's Pr - Pe) or team (every agent: the scenario's delivered minus rejected
   # volume per satellite, beyond the paper)
   reward: individual
+  # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md, "Rewards"): unconditional (an origin is credited
+  # whenever anyone downlinks a mission it originated), none (the paper's same-slot X~ under one hop per
+  # slot: always 0), same_slot (a downlinking relay sends on in the same slot what it accepted; the sender is
+  # credited under the paper's conditions) or store_forward (a later downlink by the chosen relay, under the
+  # paper's conditions, is credited to the relay decision that earned it)
+  relay_credit: unconditional
+  # when the TMS may choose an auxiliary domain (hierarchical only): always (whenever its IDL is feasible) or
+  # no_station (only while the CS has no station in view)
+  tms_aux_when: always
 
 train:
   # scenarios simulated side by side per rollout; episodes are counted over all of them

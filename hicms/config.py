@@ -563,6 +563,8 @@ ACTION_STRUCTURES = ("hierarchical", "independent", "direct", "flat")
 
 TMS_STATES = ("mean", "own_and_mean")
 REWARDS = ("individual", "team")
+RELAY_CREDITS = ("unconditional", "none", "same_slot", "store_forward")
+TMS_AUX_WHEN = ("always", "no_station")
 
 
 @dataclass
@@ -578,6 +580,15 @@ class EnvConfig:
     # "individual" (the paper: each agent's own Pr - Pe) or "team" (every agent gets the scenario's delivered
     # minus rejected volume per satellite: a shared reward that charges each agent for congestion it causes)
     reward: str = "individual"
+    # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md): "unconditional" (an origin is credited with
+    # every relayed mission of its that anyone downlinks), "none" (the paper's X~ under one hop per slot),
+    # "same_slot" (a relay that downlinks sends on what it accepted in the same slot; the sender is credited
+    # under the paper's conditions) or "store_forward" (the credit of a later downlink by the chosen relay,
+    # under the paper's conditions, is paid to the relay decision that earned it)
+    relay_credit: str = "unconditional"
+    # when the TMS may choose an auxiliary domain: "always" (whenever its IDL is feasible) or "no_station"
+    # (only when the CS itself has no station in view)
+    tms_aux_when: str = "always"
 
     def validate(self, path: str) -> None:
         require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")
@@ -594,6 +605,18 @@ class EnvConfig:
             self.tms_state in TMS_STATES, f"{path}.tms_state", self.tms_state, f"must be one of {TMS_STATES}"
         )
         require(self.reward in REWARDS, f"{path}.reward", self.reward, f"must be one of {REWARDS}")
+        require(
+            self.relay_credit in RELAY_CREDITS,
+            f"{path}.relay_credit",
+            self.relay_credit,
+            f"must be one of {RELAY_CREDITS}",
+        )
+        require(
+            self.tms_aux_when in TMS_AUX_WHEN,
+            f"{path}.tms_aux_when",
+            self.tms_aux_when,
+            f"must be one of {TMS_AUX_WHEN}",
+        )
 
 
 @dataclass

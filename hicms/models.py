@@ -34,6 +34,8 @@ class Stage:
     action: tuple[str, str]
     reward: tuple[str, str]
     active: tuple[str, str] | None  # a bool entry of ("next", ...) saying whether the action took effect
+    # an entry of ("next", ...) [..., n, L]: relay credit paid to the decision of l = 1..L slots before
+    credit: tuple[str, str] | None = None
 
     @property
     def key(self) -> str:

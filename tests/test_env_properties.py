@@ -21,7 +21,16 @@ from tensordict import TensorDict, TensorDictBase
 from tiny_scenarios import one_intra_op_thread  # noqa: F401 (autouse fixture)
 from torchrl.envs.utils import check_env_specs
 
-from hicms.config import ACTION_STRUCTURES, ConfigError, EnvSetup, compose, env_setup, plan_config
+from hicms.config import (
+    ACTION_STRUCTURES,
+    RELAY_CREDITS,
+    TMS_AUX_WHEN,
+    ConfigError,
+    EnvSetup,
+    compose,
+    env_setup,
+    plan_config,
+)
 from hicms.env import CmsEnv, dynamics, make_env
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 
@@ -73,14 +82,20 @@ def env_for(
     load: float = 1.0,
     generation: str = "poisson",
     check_actions: bool = True,
+    env_options: dict | None = None,
     **resources: float,
 ) -> CmsEnv:
-    """An env over a cached short plan, its setup edited from the composed defaults (no compose per env)."""
+    """An env over a cached short plan, its setup edited from the composed defaults (no compose per env);
+    ``env_options``: further ``EnvConfig`` fields."""
     base = base_setup(mode)
     setup = dataclasses.replace(
         base,
         env=dataclasses.replace(
-            base.env, batch_size=batch, action_structure=structure, check_actions=check_actions
+            base.env,
+            batch_size=batch,
+            action_structure=structure,
+            check_actions=check_actions,
+            **(env_options or {}),
         ),
         missions=dataclasses.replace(base.missions, generation=generation),
         resources=dataclasses.replace(base.resources, **resources),
@@ -169,7 +184,9 @@ def assert_resources_within_bounds(env: CmsEnv) -> None:
 
 
 def check_slot(env: CmsEnv, before: TensorDictBase, choice: torch.Tensor, nxt: TensorDictBase) -> None:
-    """Invariants of one slot, from the state before and after and the chosen flat choices."""
+    """Invariants of one slot, from the state before and after and the chosen flat choices. Under
+    ``env.relay_credit=same_slot`` a mission may also leave its satellite over the chosen relay link when
+    the relay downlinks in the slot (two hops)."""
     after, tables = env.state, env.tables
     t = before["t"][0].item()
     b_idx = torch.arange(choice.shape[0])[:, None]
@@ -192,6 +209,10 @@ def check_slot(env: CmsEnv, before: TensorDictBase, choice: torch.Tensor, nxt: T
     )
     expiring = before["deadline"] <= t + 1
     down_ok = (c == 0) & feasible
+    if env.setup.env.relay_credit == "same_slot":
+        relay = relay_target.clamp_min(0)
+        relay_down = (choice[b_idx, relay] == 0) & tables.feasible[t][relay, 0] & (relay_target >= 0)
+        down_ok = down_ok | ((c >= 1) & (c <= env.n_relays) & feasible & relay_down)
     assert bool((~removed | down_ok | expiring).all()), "a mission left its satellite without a link"
     # each completion removes one distinct stored mission: nothing is delivered twice
     slot_completed, slot_expired = nxt["metrics", "slot_completed"], nxt["metrics", "slot_expired"]
@@ -298,6 +319,61 @@ def test_invariants_hold_under_random_feasible_actions(
             assert bool(((obs >= 0) & (obs <= 2)).all())
         td = nxt
     assert bool(td["done"].all()) and bool(td["truncated"].all()) and not bool(td["terminated"].any())
+
+
+@settings(max_examples=24, **PROPERTY_SETTINGS)
+@given(
+    scenario=st.sampled_from(["k2", "k3"]),
+    mode=st.sampled_from(MODES),
+    structure=st.sampled_from(["hierarchical", "independent", "flat"]),
+    relay_credit=st.sampled_from(RELAY_CREDITS),
+    tms_aux_when=st.sampled_from(TMS_AUX_WHEN),
+    seed=st.integers(0, 10_000),
+    ncs_storage=st.sampled_from([2.0, 6.0, 60.0]),
+    ncs_battery_kj=st.sampled_from([3.0, 6.0, 100.0]),
+    load=st.sampled_from([1.0, 8.0]),
+)
+def test_invariants_hold_under_every_reward_and_tms_reading(
+    scenario, mode, structure, relay_credit, tms_aux_when, seed, ncs_storage, ncs_battery_kj, load
+):
+    """Conservation, storage, energy and link invariants under every ``env.relay_credit`` (same_slot moves
+    missions two hops) and ``env.tms_aux_when``; a deferred credit is never negative and never more than what
+    the slot delivered; under no_station no TMS may pick an IDL while its CS sees a station."""
+    env = env_for(
+        scenario,
+        12,
+        mode,
+        structure,
+        2,
+        seed,
+        load,
+        env_options={"relay_credit": relay_credit, "tms_aux_when": tms_aux_when},
+        ncs_storage_gbit=ncs_storage,
+        cs_storage_gbit=2 * ncs_storage,
+        ncs_battery_kj=ncs_battery_kj,
+        cs_battery_kj=2 * ncs_battery_kj,
+    )
+    torch.manual_seed(seed)
+    td = env.reset()
+    largest_gbit = max(c.volume_gbit for c in env.classes)
+    for _ in range(env.plan.n_slots):
+        td = env.rand_action(td)
+        assert_actions_within_masks(env, td)
+        if tms_aux_when == "no_station" and structure == "hierarchical":
+            station = env.tables.feasible[int(env.state["t"][0])][env.tables.cs_index, 0]
+            assert not bool((td["cs", "tms_action_mask"][..., 1:-1] & station[None, :, None]).any())
+        choice = flat_choices(env, td)
+        before = env.state.clone()
+        nxt = env.step(td)["next"]
+        assert_conserved(nxt["metrics"], env.state)
+        assert_resources_within_bounds(env)
+        check_slot(env, before, choice, nxt)
+        if relay_credit == "store_forward":
+            paid = torch.cat([nxt[g, "deferred_credit"] for g in ("cs", "ncs")], 1)
+            assert bool((paid >= 0).all())
+            paid_gbit = paid.flatten(1).sum(1) * env.setup.env.reward_scale_gbit
+            assert bool((paid_gbit <= nxt["metrics", "slot_completed"] * largest_gbit + 1e-4).all())
+        td = nxt
 
 
 @settings(max_examples=16, **PROPERTY_SETTINGS)

@@ -185,6 +185,8 @@ def tiny_setup(
     check_actions: bool = True,
     reward_scale_gbit: float = 6.0,
     burst: dict | None = None,
+    relay_credit: str = "unconditional",
+    tms_aux_when: str = "always",
     **resources: float,
 ) -> EnvSetup:
     """The project defaults (P_o 5 W, P_tx 20 W, P_sr 10 W, P_h 20 W, eta 0.75, ...) with edits."""
@@ -195,6 +197,8 @@ def tiny_setup(
         action_structure=structure,
         check_actions=check_actions,
         reward_scale_gbit=reward_scale_gbit,
+        relay_credit=relay_credit,
+        tms_aux_when=tms_aux_when,
     )
     mode_cfg = dataclasses.replace(base.mode, burst=dataclasses.replace(base.mode.burst, **(burst or {})))
     return dataclasses.replace(
@@ -288,6 +292,16 @@ def rewards(env: CmsEnv, td: TensorDictBase, b: int = 0) -> list[float]:
     for g, idx in env.group_index.items():
         for i, r in zip(idx.tolist(), td[g, "reward"][b, :, 0].tolist(), strict=True):
             out[i] = r
+    return out
+
+
+def deferred_credit(env: CmsEnv, td: TensorDictBase, b: int = 0) -> list[list[float]]:
+    """Per satellite, the relay credit the slot just stepped paid to its decisions of 1..L slots before
+    (``env.relay_credit=store_forward``)."""
+    out: list[list[float]] = [[] for _ in range(N_SATS)]
+    for g, idx in env.group_index.items():
+        for i, lags in zip(idx.tolist(), td[g, "deferred_credit"][b].tolist(), strict=True):
+            out[i] = lags
     return out
 
 

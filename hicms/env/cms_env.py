@@ -5,7 +5,9 @@ multi-agent layout: ``(group, "observation")`` [B, n, 4, E] (feature type x enti
 relays), ``(group, "action_mask")``, ``(group, "action")``, ``(group, "reward")`` [B, n, 1], and for the
 hierarchical structure ``("cs", "tms_observation")``, ``("cs", "tms_action_mask")``, ``("cs", "tms_action")``,
 ``("cs", "tms_reward")`` and ``("cs", "bms_active")`` (False where the TMS stage sent over an IDL, so the BMS
-action had no effect). Episode metrics are under ``"metrics"``.
+action had no effect). Under ``env.relay_credit=store_forward`` each group also has ``(group, "deferred_credit")``
+[B, n, L]: the relay credit this slot's downlinks paid to the agent's relay decision of l = 1..L slots ago (in
+reward units; the learner adds it to that decision's reward). Episode metrics are under ``"metrics"``.
 
 Example:
     >>> from hicms.env import make_env
@@ -34,6 +36,7 @@ FEATURES = 4  # storage occupancy, energy, SGL rate, remaining survival
 GROUPS = ("cs", "ncs")
 COUNTERS = ("generated", "completed", "completed_common", "completed_burst", "expired", "dropped")
 SLOT_COUNTERS = ("slot_generated", "slot_completed", "slot_expired", "slot_dropped")
+REWARD_CLIP = 2.0  # rewards are clipped to [-REWARD_CLIP, REWARD_CLIP] in reward_scale_gbit units
 
 
 class CmsEnv(EnvBase):
@@ -74,6 +77,8 @@ class CmsEnv(EnvBase):
         )
         self.n_aux = plan.topology.n_aux
         self.n_relays = self.tables.n_relays
+        # the store-and-forward credit comes as its own entry; a team reward has no relay credit
+        self._deferred_credit = setup.env.relay_credit == "store_forward" and setup.env.reward == "individual"
         self.group_index = {"cs": self.tables.cs_index, "ncs": self.tables.ncs_index}
         self.group_map = {g: [f"{g}_{int(i)}" for i in idx] for g, idx in self.group_index.items()}
         self._seeds = torch.arange(self.batch_size[0], dtype=torch.long)
@@ -117,6 +122,8 @@ class CmsEnv(EnvBase):
             }
             actions = {"action": Categorical(sizes[g], shape=(n,), dtype=torch.long)}
             rewards = {"reward": Unbounded((n, 1), dtype=torch.float32)}
+            if self._deferred_credit:
+                rewards["deferred_credit"] = Unbounded((n, self.credit_lags), dtype=torch.float32)
             if g == "cs" and self.structure == "hierarchical":
                 entries["tms_observation"] = Bounded(
                     0.0, 2.0, (n, FEATURES, self._tms_entities()), dtype=torch.float32
@@ -155,6 +162,12 @@ class CmsEnv(EnvBase):
         self.full_action_spec_unbatched = Composite(act)
         self.full_reward_spec_unbatched = Composite(rew)
         self.full_done_spec_unbatched = Composite(done)
+
+    @property
+    def credit_lags(self) -> int:
+        """L of ``deferred_credit``: a mission relayed in slot t0 can be downlinked at most its survival - 1
+        slots later (dynamics.store_forward_credit)."""
+        return max(self.tables.max_survival - 1, 1)
 
     # ----------------------------------------------------------------- seeding and missions
     def _set_seed(self, seed: int | None) -> None:
@@ -248,7 +261,9 @@ class CmsEnv(EnvBase):
             if self._state is not None:
                 self._state = self._resized(self._state, self._max_alive)
             width = self._max_alive if self._state is None else self._state["holder"].shape[1] - 1
-            fresh = dynamics.new_state(b_size, self.plan.n_sats, width, self.device)
+            fresh = dynamics.new_state(
+                b_size, self.plan.n_sats, width, self.device, credit_slots=self._deferred_credit
+            )
             fresh["battery_j"][:] = self.tables.battery_max * self.setup.resources.initial_battery_fraction
             if self._state is None:
                 self._state = fresh
@@ -270,9 +285,11 @@ class CmsEnv(EnvBase):
         if width <= current:
             return state
         pad = width - current
-        for name in dynamics.BUFFERS:
+        for name in (name for name in dynamics.BUFFERS if name in state.keys()):
             value = state[name]
-            fill = {"holder": self.plan.n_sats, "deadline": dynamics.FREE_DEADLINE}.get(name, 0)
+            fill = {"holder": self.plan.n_sats, "deadline": dynamics.FREE_DEADLINE, "credit_slot": -1}.get(
+                name, 0
+            )
             extra = torch.full((value.shape[0], pad), fill, dtype=value.dtype, device=value.device)
             state.set(name, torch.cat((value[:, :current], extra, value[:, current:]), 1), inplace=False)
         return state
@@ -306,6 +323,7 @@ class CmsEnv(EnvBase):
                 self.antennas,
                 self._key_span,
                 used=self._used,
+                relay_credit=self.setup.env.relay_credit,
             )
             self._used = dynamics.collect(
                 self._state, self._arrivals, self.tables, self._counters, used=self._used
@@ -313,15 +331,17 @@ class CmsEnv(EnvBase):
         scale = self.setup.env.reward_scale_gbit
         if self.setup.env.reward == "team":
             team = (out["downlinked_gbit"].sum(1) - out["rejected_gbit"].sum(1)) / self.plan.n_sats
-            reward = (team[:, None] / scale).clamp(-2, 2).expand(-1, self.plan.n_sats)
+            reward = (team[:, None] / scale).clamp(-REWARD_CLIP, REWARD_CLIP).expand(-1, self.plan.n_sats)
         else:
             reward = (
                 (out["downlinked_gbit"] + out["origin_credit_gbit"] - out["rejected_gbit"]) / scale
-            ).clamp(-2, 2)
+            ).clamp(-REWARD_CLIP, REWARD_CLIP)
         result = self._observe(bms_active=bms_active)
         for g in GROUPS:
             r = reward[:, self.group_index[g]].float()[..., None]
             result[g, "reward"] = r
+            if self._deferred_credit:
+                result[g, "deferred_credit"] = out["deferred_credit_gbit"][:, self.group_index[g]] / scale
             if g == "cs" and self.structure == "hierarchical":
                 # the TMS reward equals the CS's reward: own-domain BMS reward, or the IDL's credit and rejection
                 result[g, "tms_reward"] = r.clone()
@@ -429,7 +449,9 @@ class CmsEnv(EnvBase):
                 self._obs_index[(g, "aux")] = (feature[None] + aux).flatten()
                 isls = relay[idx, : structures.OWN_DOMAIN_CHOICES - 1]
                 self._mean_count = 1.0 + (isls >= 0).sum(1).float()[:, None]  # [n, 1]
-                self._mask_table[(g, "tms_action_mask")] = structures.tms_mask(feasible[:, idx], self.n_aux)
+                self._mask_table[(g, "tms_action_mask")] = structures.tms_mask(
+                    feasible[:, idx], self.n_aux, self.setup.env.tms_aux_when
+                )
 
     def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
         b_size = self.batch_size[0]
@@ -491,6 +513,8 @@ class CmsEnv(EnvBase):
         sizes = self._action_sizes()
         for g in GROUPS:
             n = len(self.group_index[g])
+            # both stages of a CS made its relay decision, so both are paid its deferred credit
+            credit = (g, "deferred_credit") if self._deferred_credit else None
             if g == "cs" and self.structure == "hierarchical":
                 out.append(
                     Stage(
@@ -504,6 +528,7 @@ class CmsEnv(EnvBase):
                         (g, "tms_action"),
                         (g, "tms_reward"),
                         None,
+                        credit,
                     )
                 )
             active = (g, "bms_active") if (g == "cs" and self.structure == "hierarchical") else None
@@ -519,6 +544,7 @@ class CmsEnv(EnvBase):
                     (g, "action"),
                     (g, "reward"),
                     active,
+                    credit,
                 )
             )
         return out

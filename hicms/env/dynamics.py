@@ -243,7 +243,9 @@ FREE_DEADLINE = (
 # (and 2**40 times any buffer width below 2**22 still fits the scatter of deadline sums into the free column)
 
 
-def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> TensorDict:
+def new_state(
+    batch: int, n_sats: int, width: int, device: torch.device, credit_slots: bool = False
+) -> TensorDict:
     """Empty buffers; ``width`` W + 1 entries, the last one a scratch slot that always stays free.
     ``deadline`` is ``FREE_DEADLINE`` on free entries (so expiry needs no holder test); ``volume`` (Gbit,
     float64) duplicates ``class_volume[cls]`` so the step need not look it up, in the precision of the
@@ -251,8 +253,10 @@ def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> Tens
     as they are on free entries, which never take part and whose sums land in the discarded column N);
     ``stored_gbit``, ``stored_count`` and ``deadline_sum`` [B, N] are each satellite's stored volume, mission
     count and sum of deadlines, kept current by the step and by collection so that neither collection nor
-    the observation rescans the buffer."""
+    the observation rescans the buffer. ``credit_slots`` adds ``credit_slot`` (``store_forward_credit``),
+    -1 (no credit) on new missions."""
     long = dict(dtype=torch.long, device=device)
+    extra = {"credit_slot": torch.full((batch, width + 1), -1, **long)} if credit_slots else {}
     return TensorDict(
         {
             "t": torch.zeros(batch, **long),
@@ -267,13 +271,15 @@ def new_state(batch: int, n_sats: int, width: int, device: torch.device) -> Tens
             "stored_gbit": torch.zeros(batch, n_sats, dtype=torch.float64, device=device),
             "stored_count": torch.zeros(batch, n_sats, **long),
             "deadline_sum": torch.zeros(batch, n_sats, **long),
+            **extra,
         },
         batch_size=[batch],
         device=device,
     )
 
 
-BUFFERS = ("holder", "origin", "cls", "deadline", "key", "volume", "units")
+# the per-entry buffers (``credit_slot`` only where ``new_state`` made it)
+BUFFERS = ("holder", "origin", "cls", "deadline", "key", "volume", "units", "credit_slot")
 
 
 def used_width(holder: torch.Tensor, n_sats: int) -> int:
@@ -399,6 +405,8 @@ def collect(
         ("units", now["units"]),
     ):
         state[name].scatter_(1, pos, value)
+    if "credit_slot" in state.keys():
+        state["credit_slot"].scatter_(1, pos, torch.full_like(pos, -1))
     into = torch.where(accept, origin, n)  # the new holder, and the satellite the arrival adds to
     holder.scatter_(1, pos, into)
     holder[:, width] = n
@@ -441,6 +449,73 @@ def limit_station_antennas(
     return is_down & served
 
 
+def same_slot_downlinks(
+    entries: tuple[torch.Tensor, torch.Tensor, Cost, torch.Tensor, torch.Tensor, torch.Tensor],
+    relays: tuple[torch.Tensor, torch.Tensor, torch.Tensor],
+    spare_gbit: torch.Tensor,
+    energy_gbit: torch.Tensor,
+    key_span: int,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Reading (a) of transmission mode 2 (``env.relay_credit=same_slot``): a relay that downlinks in this
+    slot sends on to its station, in serving order, the missions it accepted in the slot while the rest of
+    its SGL capacity (``spare_gbit`` [B, N]) and of its energy above E_min after the slot's nominal load,
+    transmissions and receptions (``energy_gbit``, as volume at its SGL rate) last. Accepted missions queue
+    behind the relay's own stored ones (they arrive during the slot), so a relay whose own queue did not go
+    out whole sends none of them on; storage needs no test (they were accepted within it, and leave again).
+
+    ``entries``: the buffer's holder, serving key, volume cost, and the sent, accepted and receiver [B, W] of
+    the slot; ``relays``: each satellite's accepted volume, stored mission count and whether it downlinks
+    ([B, N]). Returns the bool [B, W] mask of the missions sent on and the [B, N] volume each relay sent on.
+    """
+    holder, key, volume_cost, sent, accepted, receiver = entries
+    accepted64, stored_count, downlinking = relays
+    batch, n = downlinking.shape
+    sent_count = torch.zeros(batch, n + 1, dtype=torch.long, device=holder.device)
+    sent_count.scatter_add_(1, holder, sent.long())
+    forwarding = downlinking & (sent_count[:, :n] == stored_count)
+    limit = torch.minimum(spare_gbit.clamp_min(0.0), energy_gbit.clamp_min(0.0) * (1 - 1e-9)) * forwarding
+    part = accepted & torch.cat((forwarding, torch.zeros_like(forwarding[:, :1])), 1).gather(1, receiver)
+    forwarded, (forwarded64,) = in_order_within(
+        part, receiver, key, [volume_cost], [limit], [accepted64 * forwarding], n, key_span
+    )
+    return forwarded, forwarded64
+
+
+def store_forward_credit(
+    state: TensorDict,
+    entries: tuple[torch.Tensor, torch.Tensor, torch.Tensor],
+    no_sgl: torch.Tensor,
+    downlinks: tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor],
+    tables: StaticTables,
+    used: int,
+) -> torch.Tensor:
+    """Reading (b) of transmission mode 2 (``env.relay_credit=store_forward``): the credit of eq. BMS_pro /
+    TMS_pro for a downlink in a later slot than the relay decision that earned it.
+
+    Every stored mission carries ``credit_slot``: the slot in which its origin relayed it while the origin
+    had no SGL (``no_sgl`` [B, N], Ce~ = 0), or -1. A mission the slot accepts gets this slot if its sender
+    originated it and had no SGL, else -1, so a further hop forfeits the credit (the chosen relay did not
+    deliver it). A downlinked mission with a credit slot t0 pays its volume to its origin at lag t - t0
+    (1..L, L = longest survival - 1: a mission relayed in slot t0 can be downlinked at most Rs - 1 slots
+    later). ``entries``: the buffer's holder (still the senders), origin and accepted mask [B, W];
+    ``downlinks``: row, column, origin and volume of the slot's downlinked entries. Returns the [B, N, L]
+    credits by lag (the learner pays each to the decision that earned it: hicms.algorithms.a2c)."""
+    holder, origin, accepted = entries
+    row, col, d_origin, d_volume = downlinks
+    batch, n = no_sgl.shape
+    lags = max(tables.max_survival - 1, 1)
+    now = state["t"]
+    credit_slot = state["credit_slot"][:, :used]
+    slot = at_entries(credit_slot, row, col)
+    lag = (now[row] - slot).clamp(1, lags)
+    credit = torch.zeros(batch * n * lags, dtype=d_volume.dtype, device=d_volume.device)
+    credit.index_add_(0, (row * n + d_origin) * lags + lag - 1, d_volume * (slot >= 0))
+    sender_no_sgl = torch.cat((no_sgl, torch.zeros_like(no_sgl[:, :1])), 1).gather(1, holder)
+    earned_slot = torch.where((origin == holder) & sender_no_sgl, now[:, None], -1)
+    torch.where(accepted, earned_slot, credit_slot, out=credit_slot)
+    return credit.view(batch, n, lags).float()
+
+
 def step_slot(
     state: TensorDict,
     choice: torch.Tensor,
@@ -449,10 +524,14 @@ def step_slot(
     antennas: int | None,
     key_span: int,
     used: int | None = None,
+    relay_credit: str = "unconditional",
 ) -> dict[str, torch.Tensor]:
     """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes.
     ``used``: every buffer column from there on is free (``collect`` returns it; found by a scan if None);
-    the step only frees columns, so the bound still holds after it."""
+    the step only frees columns, so the bound still holds after it. ``relay_credit`` (``RELAY_CREDITS``)
+    decides what a relay decision earns its sender (``origin_credit_gbit`` now, and under "store_forward"
+    ``deferred_credit_gbit`` [B, N, L]: what earlier decisions earned, by how many slots ago, 1..L) and,
+    under "same_slot", lets a downlinking relay send on what it accepted (``same_slot_downlinks``)."""
     batch, n = choice.shape
     t = state["t"].clamp(max=tables.n_slots - 1)
     # only the buffer's used columns take part (the rest are free): views, not copies
@@ -527,7 +606,7 @@ def step_slot(
     rx_j_each = Cost(
         volume, table=rx_j_per_gbit, index=holder
     )  # J per mission: its volume at its sender's rate
-    accepted, (_, rx_j, rejected64) = in_order_within(
+    accepted, (accepted64, rx_j, rejected64) = in_order_within(
         offered,
         receiver,
         key,
@@ -540,13 +619,42 @@ def step_slot(
     )
     rejected_gbit = rejected64.float()  # by sender
 
-    # what the downlinks completed: counters from the (few) downlinked entries only
+    delivered, deliverer = downlinked, holder
+    if relay_credit == "same_slot":
+        spare_j = battery - tables.nominal_j - tx_j - rx_j - tables.battery_min
+        forwarded, forwarded64 = same_slot_downlinks(
+            (holder, key, volume_cost, sent, accepted, receiver),
+            (accepted64, state["stored_count"], is_down & sending),
+            capacity_gbit.double() - down64,
+            spare_j / tx_w.clamp_min(1e-12) * rate / 1e3,
+            key_span,
+        )
+        delivered, deliverer = downlinked | forwarded, torch.where(forwarded, receiver, holder)
+        down64 = down64 + forwarded64
+        down_gbit, sent_gbit = down64.float(), (sent64 + forwarded64).float()
+        tx_j = tx_j + forwarded64 * 1e3 / rate.clamp_min(1e-9).double() * tx_w
+
+    # what the deliveries completed: counters from the (few) delivered entries only
     origin = state["origin"][:, :used]
-    row, col = downlinked.nonzero(as_tuple=True)
-    d_origin, d_holder, d_volume = (at_entries(x, row, col) for x in (origin, holder, volume))
-    relayed = d_origin != d_holder
+    row, col = delivered.nonzero(as_tuple=True)
+    d_origin, d_holder, d_volume = (at_entries(x, row, col) for x in (origin, deliverer, volume))
     origin_credit = torch.zeros(batch * n, dtype=volume.dtype, device=volume.device)
-    origin_credit.index_add_(0, row * n + d_origin, torch.where(relayed, d_volume, 0.0))
+    out_credit = {}
+    if relay_credit == "unconditional":
+        relayed = d_origin != d_holder
+        origin_credit.index_add_(0, row * n + d_origin, torch.where(relayed, d_volume, 0.0))
+    elif relay_credit != "none":
+        # eq. BMS_pro / TMS_pro: a relay decision earns its sender the volume the chosen relay downlinks of
+        # the missions the sender originated and sent while it had no SGL (Ce~ = 0)
+        no_sgl = ~tables.feasible[t, :, 0]
+        if relay_credit == "same_slot":
+            sender = at_entries(holder, row, col)
+            earned = at_entries(forwarded, row, col) & (d_origin == sender) & no_sgl[row, sender]
+            origin_credit.index_add_(0, row * n + d_origin, d_volume * earned)
+        else:
+            out_credit["deferred_credit_gbit"] = store_forward_credit(
+                state, (holder, origin, accepted), no_sgl, (row, col, d_origin, d_volume), tables, used
+            )
     origin_credit = origin_credit.view(batch, n).float()
     k = tables.domain_is_cm.shape[0]
     pair = row * (k * k) + tables.sat_domain[d_holder] * k + tables.sat_domain[d_origin]
@@ -563,7 +671,7 @@ def step_slot(
     # a stored mission whose deadline is the next slot expires unless it was downlinked; a freed entry gets a
     # deadline no slot reaches. The used columns are updated in place (holder and deadline are views of them)
     deadline = state["deadline"][:, :used]
-    gone = (deadline <= state["t"][:, None] + 1) | downlinked  # free entries' deadlines are never reached
+    gone = (deadline <= state["t"][:, None] + 1) | delivered  # free entries' deadlines are never reached
     n_expired = gone.sum(1) - completed
     counters["expired"] += n_expired
     counters["slot_expired"] = n_expired
@@ -587,4 +695,5 @@ def step_slot(
         "tx_j": tx_j,
         "rx_j": rx_j,
         "storage_before_gbit": storage64.float(),
+        **out_credit,
     }

@@ -28,10 +28,15 @@ def bms_mask(feasible: torch.Tensor, direct_only: bool) -> torch.Tensor:
     return with_hold(base)
 
 
-def tms_mask(feasible: torch.Tensor, n_aux: int) -> torch.Tensor:
-    """[..., A+2]: own domain (any BMS choice), each auxiliary domain (its IDL), hold."""
+def tms_mask(feasible: torch.Tensor, n_aux: int, aux_when: str = "always") -> torch.Tensor:
+    """[..., A+2]: own domain (any BMS choice), each auxiliary domain (its IDL), hold. With ``aux_when =
+    "no_station"`` an auxiliary domain is feasible only while the CS's own downlink is not (no station in
+    view): the IDL then competes with the ISLs, not with a downlink that pays at once (docs/model.md)."""
     own = feasible[..., :OWN_DOMAIN_CHOICES].any(-1, keepdim=True)
-    return with_hold(torch.cat((own, idl_columns(feasible, n_aux)), -1))
+    aux = idl_columns(feasible, n_aux)
+    if aux_when == "no_station":
+        aux = aux & ~feasible[..., :1]
+    return with_hold(torch.cat((own, aux), -1))
 
 
 def idl_columns(flat: torch.Tensor, n_aux: int) -> torch.Tensor:
