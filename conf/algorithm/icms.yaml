@@ -18,6 +18,12 @@ rmsprop_alpha: 0.99
 rmsprop_eps: 1.0e-5
 # Polyak rate of the target critics after each update (1.0 = hard copy)
 target_tau: 0.05
+# the advantage W: td0 (the paper: the TD error on the target critic) or gae (TorchRL's GAE on it)
+advantage: td0
+# GAE's lambda (advantage=gae only; 0 is TD(0))
+gae_lambda: 0.95
+# standardise W over each stage's counted transitions of an update (the paper does not)
+normalize_advantage: false
 # entropy bonus (the paper uses none)
 entropy_coef: 0.0
 # gradient-norm clip per stage network

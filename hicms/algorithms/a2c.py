@@ -9,6 +9,12 @@ For every stage, with V^- the target critic:
 Each agent's loss is a mean over its own transitions; agents' losses are summed, so each agent's gradient has
 the scale of a single-agent A2C. A CS's BMS transitions count only where the BMS action took effect (its TMS
 stage chose its own domain).
+
+Beyond the paper (``A2CConfig``): ``advantage=gae`` takes TorchRL's ``GAE`` on the same target critic (W the
+lambda-weighted sum of TD errors, R^ = W + V^-(s); ``target_tau=1`` makes V^- the critic itself), and
+``normalize_advantage`` standardises W over each stage's counted transitions of the update. Under
+``env.relay_credit=store_forward`` the credit of a downlink reaches the relay decision that earned it
+(``HierarchicalA2C.update``).
 """
 
 from __future__ import annotations
@@ -18,11 +24,14 @@ from dataclasses import dataclass
 
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictSequential
-from torchrl.objectives.value import TD0Estimator
+from tensordict.nn import TensorDictModule, TensorDictSequential
+from torchrl.objectives.value import GAE, TD0Estimator, ValueEstimatorBase
 
 from hicms.config import ConfigError, require
+from hicms.env.cms_env import REWARD_CLIP
 from hicms.models import Stage, make_actor, make_critic, make_policy
+
+ADVANTAGES = ("td0", "gae")
 
 
 @dataclass
@@ -40,6 +49,9 @@ class A2CConfig:
     branch_width: int = 32
     hidden_width: int = 64
     share_params: bool = False
+    advantage: str = "td0"  # td0 (the paper) | gae
+    gae_lambda: float = 0.95
+    normalize_advantage: bool = False
 
     def validate(self, path: str) -> None:
         require(0.0 <= self.gamma < 1.0, f"{path}.gamma", self.gamma, "must lie in [0, 1)")
@@ -54,10 +66,41 @@ class A2CConfig:
             self.hidden_width,
             "layer widths must be > 0",
         )
+        require(self.advantage in ADVANTAGES, f"{path}.advantage", self.advantage, f"one of {ADVANTAGES}")
+        require(0.0 <= self.gae_lambda <= 1.0, f"{path}.gae_lambda", self.gae_lambda, "must lie in [0, 1]")
+
+
+def advantage_estimator(stage: Stage, cfg: A2CConfig, value_network: TensorDictModule) -> ValueEstimatorBase:
+    """TorchRL's TD(0) estimator or GAE (``cfg.advantage``) on ``value_network``, reading the stage's reward
+    and its group's done flags and writing its advantage and value target. The entries keep their trailing
+    agent dims ([B, T, n, 1]): TorchRL's estimators run along the time dim of the [B, T] batch."""
+    if cfg.advantage == "gae":
+        estimator = GAE(gamma=cfg.gamma, lmbda=cfg.gae_lambda, value_network=value_network)
+    else:
+        estimator = TD0Estimator(gamma=cfg.gamma, value_network=value_network)
+    estimator.set_keys(
+        value=stage.entry("state_value"),
+        reward=stage.reward,
+        done=(stage.group, "done"),
+        terminated=(stage.group, "terminated"),
+        advantage=stage.entry("advantage"),
+        value_target=stage.entry("value_target"),
+    )
+    return estimator
+
+
+def standardized(x: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """``x`` less its ``weight``-weighted mean, over its weighted standard deviation: the counted transitions
+    alone set the scale (TorchRL's ``GAE(average_gae=True)`` would count a CS's inactive BMS transitions too,
+    and TD(0) has no such option)."""
+    total = weight.sum().clamp_min(1.0)
+    mean = (x * weight).sum() / total
+    std = (((x - mean) ** 2 * weight).sum() / total).sqrt()
+    return (x - mean) / std.clamp_min(1e-8)
 
 
 class StageLearner(torch.nn.Module):
-    """Actor, critic, target critic, TD(0) estimator and optimisers of one stage."""
+    """Actor, critic, target critic, advantage estimator (TD(0) or GAE) and optimisers of one stage."""
 
     def __init__(self, stage: Stage, cfg: A2CConfig):
         super().__init__()
@@ -65,16 +108,7 @@ class StageLearner(torch.nn.Module):
         self.actor = make_actor(stage, cfg.branch_width, cfg.hidden_width, cfg.share_params)
         self.critic = make_critic(stage, cfg.branch_width, cfg.hidden_width, cfg.share_params)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        g = stage.group
-        self.estimator = TD0Estimator(gamma=cfg.gamma, value_network=self.target_critic)
-        self.estimator.set_keys(
-            value=stage.entry("state_value"),
-            reward=stage.reward,
-            done=(g, "done"),
-            terminated=(g, "terminated"),
-            advantage=stage.entry("advantage"),
-            value_target=stage.entry("value_target"),
-        )
+        self.estimator = advantage_estimator(stage, cfg, self.target_critic)
         rms = dict(alpha=cfg.rmsprop_alpha, eps=cfg.rmsprop_eps)
         self.actor_opt = torch.optim.RMSprop(self.actor.parameters(), lr=cfg.actor_lr, **rms)
         self.critic_opt = torch.optim.RMSprop(self.critic.parameters(), lr=cfg.critic_lr, **rms)
@@ -91,6 +125,9 @@ class StageLearner(torch.nn.Module):
         else:
             weight = torch.ones_like(advantage)
         count = weight.flatten(0, -2).sum(0).clamp_min(1.0)  # transitions per agent
+        mean_advantage = (advantage * weight).sum() / weight.sum().clamp_min(1.0)
+        if self.cfg.normalize_advantage:
+            advantage = standardized(advantage, weight)
         dist = self.actor.get_dist(batch)
         log_prob = dist.log_prob(batch.get(stage.action))
         actor_loss = (-(log_prob * advantage * weight).flatten(0, -2).sum(0) / count).sum()
@@ -101,7 +138,7 @@ class StageLearner(torch.nn.Module):
             "actor_loss": actor_loss,
             "critic_loss": critic_loss,
             "entropy": entropy.mean(),
-            "advantage": (advantage * weight).sum() / weight.sum().clamp_min(1.0),
+            "advantage": mean_advantage,  # before any standardisation
         }
 
     def update(self, batch: TensorDictBase) -> dict[str, float]:
@@ -122,6 +159,17 @@ class StageLearner(torch.nn.Module):
         return {k: float(v.detach()) for k, v in out.items()}
 
 
+def owed_credit(credit: torch.Tensor) -> torch.Tensor:
+    """What each slot's decision is owed: ``credit`` [B, T, n, L] holds what slot t paid the decision of slot
+    t - l (l = 1..L); the result [B, T, n] sums, for the decision of slot t, what slots t + 1 .. t + L paid it
+    (those within the T slots). A loop over the L lags, each one shifted add over all slots and agents."""
+    owed = torch.zeros_like(credit[..., 0])
+    slots = credit.shape[1]
+    for lag in range(1, min(credit.shape[-1], slots - 1) + 1):
+        owed[:, : slots - lag] += credit[:, lag:, :, lag - 1]
+    return owed
+
+
 class HierarchicalA2C(torch.nn.Module):
     """All stages of one algorithm (HICMS, IDMS or ICMS: the env's action structure decides the stages)."""
 
@@ -131,9 +179,55 @@ class HierarchicalA2C(torch.nn.Module):
             raise ConfigError("algorithm: the environment exposes no decision stage to learn")
         self.learners = torch.nn.ModuleDict({s.key: StageLearner(s, cfg) for s in stages})
         self.policy: TensorDictSequential = make_policy({k: lr.actor for k, lr in self.learners.items()})
+        # collected windows whose decisions may still be paid a deferred relay credit
+        self._pending: list[TensorDictBase] = []
 
     def update(self, batch: TensorDictBase) -> dict[str, float]:
-        """One A2C step per stage on a [B, T] batch of transitions; returns train/{group}/{stage}/... scalars."""
+        """One A2C step per stage on each [B, T] window of transitions whose rewards are settled; returns the
+        train/{group}/{stage}/... scalars of the last window stepped on (an empty dict if none was).
+
+        Without a deferred credit (every ``env.relay_credit`` but ``store_forward``) the batch is that window.
+        With one, a window waits until the windows collected after it span the credit's L lags (so every
+        downlink that could pay one of its decisions has happened) or its episode has ended (every window
+        then goes); its decisions are then paid the credits that its own and the later slots reported
+        (``owed_credit``), and it is stepped on. There is still one step per window and the windows go in
+        order, each up to ceil(L / T) windows later than it was collected: at L = 71 lags (the 72-slot OM
+        survival) and T = 72 slots, one window late, under a policy one step newer than the one that acted.
+        A window closing an episode is never left waiting, so a checkpoint (written at episode ends) holds no
+        pending window.
+        """
+        if all(lr.stage.credit is None for lr in self.learners.values()):
+            return self._step(batch)
+        self._pending.append(batch)
+        ended = bool(batch.get(("next", "done"))[:, -1].all())
+        lags = next(
+            batch.get(("next", *lr.stage.credit)).shape[-1]
+            for lr in self.learners.values()
+            if lr.stage.credit
+        )
+        logs: dict[str, float] = {}
+        while self._pending and (ended or sum(w.shape[-1] for w in self._pending[1:]) >= lags):
+            logs = self._step(self._credited_first_window())
+            self._pending.pop(0)
+        return logs
+
+    def _credited_first_window(self) -> TensorDictBase:
+        """The oldest pending window (a copy) with each stage's reward plus the credit its decisions are owed
+        by the pending slots, clipped to the env's reward range."""
+        window = self._pending[0].clone()
+        length = window.shape[-1]
+        for learner in self.learners.values():
+            stage = learner.stage
+            if stage.credit is None:
+                continue
+            credit = torch.cat([w.get(("next", *stage.credit)) for w in self._pending], 1)
+            reward = window.get(("next", *stage.reward))
+            owed = owed_credit(credit)[:, :length, ..., None]
+            window.set(("next", *stage.reward), (reward + owed).clamp(-REWARD_CLIP, REWARD_CLIP))
+        return window
+
+    def _step(self, batch: TensorDictBase) -> dict[str, float]:
+        """One A2C step per stage on a [B, T] window of transitions."""
         logs = {}
         for learner in self.learners.values():
             for name, value in learner.update(batch).items():
