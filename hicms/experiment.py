@@ -154,7 +154,14 @@ NOT_IDENTITY = ("train.resume", "train.reuse_from", "train.out_dir", "train.prog
 # keys added after results were archived, with the value that reproduces the earlier behaviour: at that value
 # a key is left out of the identity, so archived jobs keep theirs (and are reused) and a job that sets it
 # otherwise is a new job
-IDENTITY_DEFAULTS = {"mode.burst.rate_on_top": False}
+IDENTITY_DEFAULTS = {
+    "mode.burst.rate_on_top": False,
+    "env.relay_credit": "unconditional",
+    "env.tms_aux_when": "always",
+    "algorithm.advantage": "td0",
+    "algorithm.gae_lambda": 0.95,
+    "algorithm.normalize_advantage": False,
+}
 
 
 def job_identity(cfg: Any) -> str:

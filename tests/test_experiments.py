@@ -255,6 +255,30 @@ def test_a_key_added_at_its_old_behaviour_keeps_archived_identities():
     assert job_identity(compose(rate)) != job_identity(compose(rate + ["mode.burst.rate_on_top=true"]))
 
 
+@pytest.mark.parametrize("algorithm", ["hicms", "icms", "idms", "ncms"])
+def test_the_reward_and_learner_options_at_their_old_behaviour_keep_archived_identities(algorithm):
+    """Configs saved before env.relay_credit, env.tms_aux_when and the learner's advantage options existed
+    lack them: at today's behaviour the keys are left out of the identity; any other value is another job."""
+    cfg = compose(["+experiment=scalability", f"algorithm={algorithm}"])
+    older = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
+    for key in ("relay_credit", "tms_aux_when"):
+        del older.env[key]
+    for key in ("advantage", "gae_lambda", "normalize_advantage"):
+        older.algorithm.pop(key, None)
+    assert job_identity(cfg) == job_identity(older)
+    others = ["env.relay_credit=store_forward", "env.relay_credit=same_slot", "env.tms_aux_when=no_station"]
+    if algorithm != "ncms":
+        others += [
+            "algorithm.advantage=gae",
+            "algorithm.gae_lambda=0.9",
+            "algorithm.normalize_advantage=true",
+        ]
+    identities = {
+        job_identity(compose(["+experiment=scalability", f"algorithm={algorithm}", o])) for o in others
+    }
+    assert len(identities) == len(others) and job_identity(cfg) not in identities
+
+
 def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_path, capsys):
     """A command-line value of a swept key replaces the experiment's; a job counts as done when the archive
     holds a finished result of its identity, wherever and under whatever experiment it ran."""
