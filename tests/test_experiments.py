@@ -31,6 +31,7 @@ from hicms.report import main as report_main
 from hicms.report import make_report
 
 EXPERIMENTS = list(PAPER_EXPERIMENTS)
+BEYOND_PAPER = ["ablation_k3"]
 REPO = Path(__file__).resolve().parent.parent
 # the smallest sweep point that still trains, evaluates and reports: 12 slots, one episode, K = 2
 TINY = [
@@ -73,10 +74,10 @@ def sweep_config(name: str):
 
 
 def test_every_paper_figure_and_table_has_an_experiment():
-    assert experiment_names() == sorted(EXPERIMENTS)
+    assert experiment_names() == sorted(EXPERIMENTS + BEYOND_PAPER)
 
 
-@pytest.mark.parametrize("name", EXPERIMENTS)
+@pytest.mark.parametrize("name", EXPERIMENTS + BEYOND_PAPER)
 def test_experiment_composes_and_its_sweep_parses(name):
     cfg, jobs, sweeps = sweep_config(name)
     assert str(cfg.hydra.mode) == "RunMode.MULTIRUN"
@@ -277,6 +278,60 @@ def test_the_reward_and_learner_options_at_their_old_behaviour_keep_archived_ide
         job_identity(compose(["+experiment=scalability", f"algorithm={algorithm}", o])) for o in others
     }
     assert len(identities) == len(others) and job_identity(cfg) not in identities
+
+
+def test_ablation_variants_set_what_they_name(tmp_path):
+    """Every variant of the K = 3 ablation composes to its algorithm and settings; "today" and the ICMS and
+    IDMS references are the archived jobs (the scalability sweep's K = 3 points), the rest new jobs; three
+    variants run through the report as series of one training-curve experiment."""
+    _, jobs, sweeps = sweep_config("ablation_k3")
+    assert (
+        sweeps["scenario"] == ["k3"]
+        and sweeps["mode"] == ["common", "burst"]
+        and sweeps["seed"] == ["0", "1", "2"]
+    )
+    assert len(jobs) == 12 * 2 * 3
+    keys = ("algorithm.name", "env.relay_credit", "env.tms_aux_when", "algorithm.advantage")
+    keys += ("algorithm.normalize_advantage", "train.envs")
+    today = ("hicms", "unconditional", "always", "td0", False, 4)
+    expected = {
+        "today": today,
+        "credit_same_slot": ("hicms", "same_slot", *today[2:]),
+        "credit_store_forward": ("hicms", "store_forward", *today[2:]),
+        "tms_no_station": ("hicms", "unconditional", "no_station", *today[3:]),
+        "gae": ("hicms", "unconditional", "always", "gae", False, 4),
+        "normalized": ("hicms", "unconditional", "always", "td0", True, 4),
+        "paper_cadence": (*today[:5], 1),
+        "combined": ("hicms", "store_forward", "no_station", "gae", True, 1),
+        "icms_today": ("icms", *today[1:]),
+        "idms_today": ("idms", *today[1:]),
+        "icms_credit_store_forward": ("icms", "store_forward", *today[2:]),
+        "idms_credit_store_forward": ("idms", "store_forward", *today[2:]),
+    }
+    assert sweeps["+variant"] == list(expected)
+    point = ["+experiment=ablation_k3", "scenario=k3", "mode=common", "seed=0"]
+    identities = {}
+    for variant, values in expected.items():
+        cfg = compose([*point, f"+variant={variant}"])
+        assert tuple(OmegaConf.select(cfg, key) for key in keys) == values, variant
+        identities[variant] = job_identity(cfg)
+    assert len(set(identities.values())) == len(expected)
+    scalability = ["+experiment=scalability", "scenario=k3", "mode=common", "seed=0"]
+    for variant, algorithm in (("today", "hicms"), ("icms_today", "icms"), ("idms_today", "idms")):
+        assert identities[variant] == job_identity(compose([*scalability, f"algorithm={algorithm}"]))
+    for num, variant in enumerate(("combined", "today", "icms_credit_store_forward")):
+        overrides = ["+experiment=ablation_k3", f"+variant={variant}", "seed=0", *TINY]
+        job = tmp_path / "runs" / "ablation_k3" / str(num)
+        (job / ".hydra").mkdir(parents=True)
+        (job / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
+        record = run_point(compose(overrides), job, overrides)
+        assert record["status"] == "ok" and len(record["history"]) == 1
+    summary = make_report(tmp_path / "runs", tmp_path / "report")
+    assert summary["problems"] == [] and summary["experiments"] == ["ablation_k3"]
+    text = (tmp_path / "report" / "report.md").read_text()
+    # the variants of one algorithm are series labelled by their variant
+    assert "| mode.name | hicms [+variant=combined] | hicms [+variant=today] | icms |" in text
+    assert "ablation_k3.png" in summary["files"]["png"]
 
 
 def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_path, capsys):

@@ -1,0 +1,4 @@
+# @package _global_
+# advantages standardised over each stage's counted transitions of an update
+algorithm:
+  normalize_advantage: true
