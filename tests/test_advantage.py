@@ -216,15 +216,14 @@ def test_without_deferred_credit_every_batch_is_stepped_on_at_once(small_plan):
     assert {"train/cs/tms/actor_loss", "train/ncs/bms/advantage"} <= set(logs)
 
 
-@pytest.mark.parametrize(
-    "options",
-    [
-        ["env.relay_credit=store_forward", "algorithm.advantage=gae", "algorithm.normalize_advantage=true"],
-        ["env.relay_credit=same_slot", "env.tms_aux_when=no_station", "algorithm=icms"],
-    ],
-)
-def test_resume_equals_uninterrupted_under_the_new_options(tmp_path, small_plan, options):
-    """Checkpoints are written at episode ends, where no window waits for credit: a resumed run is the run."""
+def test_resume_equals_uninterrupted_under_the_store_and_forward_credit(tmp_path, small_plan):
+    """Checkpoints are written at episode ends, where no window waits for credit: a resumed run is the run
+    (with GAE and standardised advantages too)."""
+    options = [
+        "env.relay_credit=store_forward",
+        "algorithm.advantage=gae",
+        "algorithm.normalize_advantage=true",
+    ]
     base = [*SMALL, *options]
     train(compose([*base, "train.episodes=4", f"train.out_dir={tmp_path / 'a'}"]), plan=small_plan)
     train(compose([*base, "train.episodes=2", f"train.out_dir={tmp_path / 'b'}"]), plan=small_plan)

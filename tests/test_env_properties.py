@@ -267,6 +267,19 @@ def test_specs_pass_check_env_specs(scenario, mode, structure):
     assert_actions_within_masks(env, env.rand_action(td))
 
 
+@pytest.mark.parametrize("structure", ["hierarchical", "flat"])
+@pytest.mark.parametrize("relay_credit", ["same_slot", "store_forward"])
+def test_specs_pass_check_env_specs_under_the_relay_credit_readings(relay_credit, structure):
+    """store_forward adds (group, "deferred_credit") [n, L] to the reward spec; the rollout must match it."""
+    env = env_for("k2", 6, "common", structure, batch=2, env_options={"relay_credit": relay_credit})
+    check_env_specs(env, seed=3)
+    deferred = relay_credit == "store_forward"
+    for g in ("cs", "ncs"):
+        assert ((g, "deferred_credit") in env.full_reward_spec.keys(True)) == deferred
+    if deferred:
+        assert env.full_reward_spec["ncs", "deferred_credit"].shape[-1] == env.tables.max_survival - 1
+
+
 # ---------------------------------------------------------------------------------------------- invariants
 @settings(max_examples=60, **PROPERTY_SETTINGS)
 @given(
