@@ -52,12 +52,14 @@ def write_json(obj: Any, path: str | Path) -> Path:
     return write_text(path, json.dumps(obj, indent=2))
 
 
-def remove_stale_temps(folder: str | Path) -> list[Path]:
-    """Delete the temporary files that interrupted writes left in ``folder`` (not below it); returns them."""
+def remove_stale_temps(folder: str | Path, recursive: bool = False) -> list[Path]:
+    """Delete the temporary files that interrupted writes left in ``folder`` (and below it, if
+    ``recursive``); returns them."""
     folder = Path(folder)
     if not folder.is_dir():
         return []
-    stale = [p for p in folder.iterdir() if p.name.startswith(".") and TEMP_MARK in p.name and p.is_file()]
+    found = folder.rglob(".*") if recursive else folder.iterdir()
+    stale = [p for p in found if p.name.startswith(".") and TEMP_MARK in p.name and p.is_file()]
     for path in stale:
         path.unlink(missing_ok=True)
     return stale

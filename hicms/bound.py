@@ -80,7 +80,7 @@ class BoundConfig:
         require(self.gap >= 0, f"{path}.gap", self.gap, "must be >= 0")
         require(self.max_rounds > 0, f"{path}.max_rounds", self.max_rounds, "must be a positive count")
         require(self.time_limit_s > 0, f"{path}.time_limit_s", self.time_limit_s, "must be > 0")
-        require(self.mip_rel_gap >= 0, f"{path}.mip_rel_gap", self.mip_rel_gap, "must be >= 0")
+        require(0 <= self.mip_rel_gap < 1, f"{path}.mip_rel_gap", self.mip_rel_gap, "must lie in [0, 1)")
         if self.threads is not None:
             require(self.threads > 0, f"{path}.threads", self.threads, "must be a positive count or null")
 

@@ -50,8 +50,9 @@ POLICY_KEYS = (
         "env",
     ),
     *("algorithm.name", "algorithm.action_structure", "algorithm.branch_width", "algorithm.hidden_width"),
-    *("algorithm.share_params", "files", "code"),
+    *("algorithm.share_params", "code"),
 )
+DIGEST = ":sha256"  # an input file's key in an identity: its contents' digest, not its path
 # input files whose contents decide the scenario: (config path pattern, key of the file name)
 _FILE_KEYS = ("tle_file", "stations_file")
 
@@ -67,8 +68,9 @@ def flatten(node: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def run_identity(cfg: Any) -> dict[str, Any]:
-    """What decides a training's result, as dotted keys: the resolved configuration less ``NOT_TRAINING``, a
-    sha256 of each input file (``files.<key>``) and the code's results version (``code.results_version``)."""
+    """What decides a training's result, as dotted keys: the resolved configuration less ``NOT_TRAINING``, each
+    input file by the sha256 of its contents (``<key>:sha256``, so a byte-identical copy elsewhere is the same
+    input) and the code's results version (``code.results_version``)."""
     from hicms.config import resolve_data_path
 
     flat = flatten(OmegaConf.to_container(cfg, resolve=True))
@@ -76,8 +78,8 @@ def run_identity(cfg: Any) -> dict[str, Any]:
     for key, value in list(flat.items()):
         if key.rsplit(".", 1)[-1] in _FILE_KEYS and isinstance(value, str):
             path = resolve_data_path(value)
-            digest = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
-            flat[f"files.{key}"] = digest
+            del flat[key]
+            flat[key + DIGEST] = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
     flat["code.results_version"] = RESULTS_VERSION
     return flat
 
@@ -103,6 +105,9 @@ def differences(recorded: dict[str, Any], current: dict[str, Any], keys: tuple[s
 def describe(diffs: list[tuple[str, Any, Any]]) -> str:
     key, was, now = diffs[0]
     more = f" (and {len(diffs) - 1} more: {', '.join(d[0] for d in diffs[1:4])})" if len(diffs) > 1 else ""
+    if key.endswith(DIGEST):
+        file = key.removesuffix(DIGEST)
+        return f"another {file}: its contents differ (sha256 {str(was)[:12]}... there, {str(now)[:12]}... here){more}"
     return f"{key}={was!r} there, {key}={now!r} here{more}"
 
 
@@ -120,7 +125,8 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises several types for truncated or foreign files
         raise CheckpointError(
-            f"checkpoint={str(path)!r}: unreadable or corrupted ({type(err).__name__}: {err})"
+            f"checkpoint={str(path)!r}: unreadable or corrupted, not a complete torch checkpoint "
+            f"({type(err).__name__})"
         ) from err
     if not isinstance(payload, dict) or "meta" not in payload:
         raise CheckpointError(f"checkpoint={str(path)!r}: not a hicms checkpoint (no 'meta' entry)")

@@ -33,6 +33,11 @@ def named(err: BaseException) -> HicmsError | None:
         return err
     if isinstance(err, OSError) and err.filename is not None:
         return HicmsError(f"{err.filename}: {err.strerror or err}")
+    if isinstance(err, MemoryError) or (
+        isinstance(err, RuntimeError) and "can't allocate memory" in str(err)
+    ):
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        return HicmsError(f"out of memory ({first[:160]}): a smaller scenario, batch or network fits")
     return None
 
 

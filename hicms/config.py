@@ -21,6 +21,9 @@ from hicms.errors import HicmsError
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 DATA_DIR = Path(__file__).resolve().parent / "data"
 MISSION_TYPES = ("CM", "OM", "NM")
+MAX_ALTITUDE_KM = 100_000.0
+# the sun's almanac formula (hicms.physics.sun) holds to about 0.01 deg within these years
+EPOCH_YEARS = (1950, 2100)
 
 
 class ConfigError(HicmsError):
@@ -167,7 +170,12 @@ class ConstellationConfig:
         if self.source == "tle":
             require(self.tle_file is not None, f"{path}.tle_file", self.tle_file, "a TLE domain needs a file")
             return
-        require(self.altitude_km > 0, f"{path}.altitude_km", self.altitude_km, "must be > 0")
+        require(
+            0 < self.altitude_km <= MAX_ALTITUDE_KM,
+            f"{path}.altitude_km",
+            self.altitude_km,
+            f"must lie in (0, {MAX_ALTITUDE_KM:.0f}] km (an Earth orbit; GEO is at 35786 km)",
+        )
         require(
             0.0 <= self.inclination_deg <= 180.0,
             f"{path}.inclination_deg",
@@ -352,7 +360,7 @@ class GroundConfig:
             raise ConfigError(f"{path}.stations_file={self.stations_file!r}: {file}:{line}: {why}")
 
         try:
-            with file.open(newline="", encoding="utf-8") as fh:
+            with file.open(newline="", encoding="utf-8-sig") as fh:  # a spreadsheet's BOM is not a column
                 reader = csv.DictReader(fh, skipinitialspace=True)
                 header = list(reader.fieldnames or [])
                 rows = [(reader.line_num, row) for row in reader]
@@ -381,6 +389,8 @@ class GroundConfig:
             data = dict(row)
             for column in ("latitude_deg", "longitude_deg", "altitude_m"):
                 try:
+                    if "_" in row[column]:  # float() reads "1_0" as 10
+                        raise ValueError(row[column])
                     data[column] = float(row[column])
                 except ValueError:
                     fail(line, f"station {row['name']!r}: {column}={row[column]!r}: not a number")
@@ -413,8 +423,17 @@ class TimeConfig:
             raise ConfigError(
                 f"{path}.epoch_utc={self.epoch_utc!r}: not an ISO 8601 date-time (e.g. 2022-10-15T04:00:00Z)"
             ) from err
-        require(self.slot_s > 0, f"{path}.slot_s", self.slot_s, "must be > 0")
-        require(self.n_slots > 0, f"{path}.n_slots", self.n_slots, "must be a positive count")
+        year = parse_epoch_utc(self.epoch_utc).year
+        require(
+            EPOCH_YEARS[0] <= year <= EPOCH_YEARS[1],
+            f"{path}.epoch_utc",
+            self.epoch_utc,
+            f"must lie in the years {EPOCH_YEARS[0]}-{EPOCH_YEARS[1]}, where the sun's almanac position holds",
+        )
+        require(1.0 <= self.slot_s <= 86_400.0, f"{path}.slot_s", self.slot_s, "must lie in [1, 86400] s")
+        require(
+            0 < self.n_slots <= 100_000, f"{path}.n_slots", self.n_slots, "must be a count in [1, 100000]"
+        )
 
 
 @dataclass
@@ -460,6 +479,12 @@ class LinkConfig:
         for name in ("tx_power_w", "frequency_hz", "noise_temperature_k"):
             require(getattr(self, name) > 0, f"{path}.{name}", getattr(self, name), "must be > 0")
         require(self.margin_db >= 0, f"{path}.margin_db", self.margin_db, "a link margin must be >= 0 dB")
+        require(
+            self.ebn0_required_db >= -1.59,
+            f"{path}.ebn0_required_db",
+            self.ebn0_required_db,
+            "must be >= -1.59 dB (the Shannon limit)",
+        )
         require(
             0 < self.min_rate_mbps <= self.max_rate_mbps,
             f"{path}.min_rate_mbps",

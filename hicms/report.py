@@ -37,6 +37,7 @@ from omegaconf import OmegaConf
 from hicms.algorithms import ALGORITHMS
 from hicms.cli import report_errors
 from hicms.config import CONF_DIR, ConfigError
+from hicms.evaluate import EPISODE_FIELDS
 from hicms.experiment import (
     EPISODE_X,
     NOT_IDENTITY,
@@ -160,6 +161,36 @@ def _from_config(path: Path) -> dict[str, Any]:
 POINT_FIELDS = ("experiment", "algorithm", "seed", "x", "panel", "spec")
 
 
+def result_problem(result: Any) -> str | None:
+    """What makes a result.json unusable (not a mapping, a point field of the wrong type, a finished job's
+    episodes missing or out of range), or None: such a job is reported as unreadable, never tabulated."""
+    if not isinstance(result, dict):
+        return f"a {type(result).__name__}, not a mapping"
+    types = {"experiment": str, "algorithm": str, "status": str, "spec": dict, "seed": int}
+    for key, kind in types.items():
+        value = result.get(key)
+        if value is not None and (not isinstance(value, kind) or isinstance(value, bool)):
+            return f"{key}={value!r}: expected a {kind.__name__}"
+    for key in ("x", "panel"):
+        value = result.get(key)
+        if value is not None and not isinstance(value, str | int | float):
+            return f"{key}={value!r}: expected a number or a string"
+    if result.get("status") != OK:
+        return None
+    episodes = result.get("episodes")
+    if not isinstance(episodes, list) or not episodes or not all(isinstance(e, dict) for e in episodes):
+        return "a finished job without its evaluation episodes"
+    for i, episode in enumerate(episodes):
+        for name in EPISODE_FIELDS:
+            value = episode.get(name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                return f"episodes[{i}].{name}={value!r}: expected a count"
+        mcr = episode.get("mcr")
+        if not isinstance(mcr, int | float) or isinstance(mcr, bool) or not 0.0 <= mcr <= 1.0:
+            return f"episodes[{i}].mcr={mcr!r}: expected a rate in [0, 1]"
+    return None
+
+
 def read_yaml(path: Path) -> Any:
     """A small YAML file as plain data, through libyaml when present (Hydra's record of every job is read)."""
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -177,9 +208,12 @@ def read_job(root: Path, job_dir: Path) -> Job | None:
     if result_path.is_file():
         try:
             result = json.loads(result_path.read_text())
+            problem = result_problem(result)
+            if problem is not None:
+                raise ValueError(problem)
             status = OK if result.get("status") == OK else FAILED
             error = None if status == OK else str(result.get("error", "no error recorded"))
-        except (ValueError, AttributeError) as err:  # not JSON, not text, or not a mapping
+        except ValueError as err:  # not text, not JSON, or not a result
             result, status, error = None, UNREADABLE, f"{result_path}: {err}"
     # a result records its point (hicms.experiment.point_of); the saved config, slow to parse, is read only for
     # a job without one
@@ -477,7 +511,7 @@ def seed_value(job: Job, metric: str) -> float:
             f"job {job.name!r}: result.json has no number for metric {metric!r} ({type(err).__name__}: {err})"
         ) from None
     if not values:
-        raise ValueError(f"job {job.name!r}: result.json has no evaluation episodes")
+        raise ConfigError(f"job {job.name!r}: result.json has no evaluation episodes")
     return sum(values) / len(values)
 
 

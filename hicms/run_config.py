@@ -30,6 +30,8 @@ from hicms.config import (
     to_container,
 )
 
+# seeds of torch's generators and of the mission draws (training seed s draws from s * 1e6 + episode)
+MAX_SEED = 2**32
 ENTRY_POINTS = ("train", "evaluate", "diagnose", "export", "bound", "experiment", "run")
 LOGGERS = ("csv", "wandb", "tensorboard")
 WANDB_MODES = ("offline", "online", "disabled")
@@ -83,7 +85,14 @@ class EvalConfig:
 
     def validate(self, path: str) -> None:
         require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be a positive count")
-        require(self.seed >= 0, f"{path}.seed", self.seed, "must be >= 0")
+        if self.out is not None:
+            require(
+                self.out.endswith(".json"),
+                f"{path}.out",
+                self.out,
+                "a JSON file: its name ends in .json (no checkpoint or other file is overwritten)",
+            )
+        require(0 <= self.seed < MAX_SEED, f"{path}.seed", self.seed, "must lie in [0, 2**32)")
         for key in self.allow_changed:
             require(
                 key in CHANGEABLE_FOR_EVALUATION,
@@ -122,7 +131,7 @@ class RootConfig:
     checkpoint: str | None = None
 
     def validate(self, path: str) -> None:
-        require(self.seed >= 0, "seed", self.seed, "must be >= 0")
+        require(0 <= self.seed < MAX_SEED, "seed", self.seed, "must lie in [0, 2**32)")
         if self.torch_threads is not None:
             require(
                 self.torch_threads > 0,
@@ -234,6 +243,10 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
         )
         if not Path(run.root.checkpoint).is_file():
             raise CheckpointError(f"checkpoint={run.root.checkpoint!r}: no such file")
+    if run.root.checkpoint is not None and not spec.learned:
+        raise ConfigError(
+            f"checkpoint={run.root.checkpoint!r}: algorithm={spec.name} is rule-based and uses no checkpoint"
+        )
     if entry == "train":
         require(
             spec.learned,
@@ -254,6 +267,7 @@ def check_device(device: str) -> None:
     except (RuntimeError, TypeError) as err:
         raise ConfigError(f"device={device!r}: not a device name (cpu, cuda or cuda:N)") from err
     require(dev.type in ("cpu", "cuda"), "device", device, "must be cpu, cuda or cuda:N")
+    require(dev.type != "cpu" or dev.index in (None, 0), "device", device, "the CPU is cpu (or cpu:0)")
     if dev.type == "cuda":
         require(torch.cuda.is_available(), "device", device, "no CUDA device is visible on this machine")
         count = torch.cuda.device_count()

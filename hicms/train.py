@@ -6,6 +6,7 @@ episode boundaries (atomic), ``train.resume=true`` continues an interrupted run,
 
 from __future__ import annotations
 
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -50,6 +51,8 @@ def prepare_run_dir(cfg: Any, run: RunConfig) -> tuple[Path, dict[str, Any] | No
     eval_out = run.eval.out
     if eval_out is not None:
         writable_file("eval.out", eval_out)
+        if Path(eval_out).resolve() == (run_dir / "train_summary.json").resolve():
+            raise ConfigError(f"eval.out={eval_out!r}: is the run's train_summary.json; give another file")
     ckpt = run_dir / CHECKPOINT
     payload = None
     if ckpt.exists():
@@ -60,7 +63,16 @@ def prepare_run_dir(cfg: Any, run: RunConfig) -> tuple[Path, dict[str, Any] | No
             )
         payload = load_checkpoint(ckpt)
         check_resume(payload, run_identity(cfg), ckpt)
+        logged = payload["meta"].get("logger")
+        if logged != run.logger.backend:
+            raise CheckpointError(
+                f"logger={run.logger.backend}: the run at {str(run_dir)!r} logged to {logged}; resume it with "
+                f"logger={logged}, so that its logs stay one series"
+            )
+    elif run.train.resume:
+        print(f"train.resume=true: no checkpoint in {run_dir}, a new run starts", file=sys.stderr)
     remove_stale_temps(run_dir)
+    remove_stale_temps(run_dir / "logs", recursive=True)
     for name in RESULTS:
         (run_dir / name).unlink(missing_ok=True)
     if eval_out is not None:
@@ -140,7 +152,7 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
                 if rounds_done % run.train.checkpoint_every == 0 or rounds_done == rounds_total:
                     save_checkpoint(
                         {
-                            "meta": {"algorithm": name, "identity": identity},
+                            "meta": {"algorithm": name, "identity": identity, "logger": run.logger.backend},
                             "model": learner.state_dict(),
                             "optimizer": learner.optimizer_state(),
                             "torch_rng": torch.get_rng_state(),

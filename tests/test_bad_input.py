@@ -4,6 +4,7 @@ evaluates another run's checkpoint; an interrupted run leaves no stale or double
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -45,7 +46,7 @@ def small_plan():
         (["device=tpu"], "evaluate", "device='tpu': not a device name"),
         (["device=gpu0"], "evaluate", "device='gpu0': not a device name"),
         (["torch_threads=0"], "train", "torch_threads=0: must be a positive count"),
-        (["seed=-3"], "train", "seed=-3: must be >= 0"),
+        (["seed=-3"], "train", "seed=-3: must lie in [0, 2**32)"),
         (["+foo=1"], "train", "foo: unknown key"),
         (["+train.epochs=9"], "train", "train.epochs: unknown key"),
         (["+eval.sampling=greedy"], "evaluate", "eval.sampling: unknown key"),
@@ -71,7 +72,44 @@ def small_plan():
         (["algorithm.max_grad_norm=-1"], "train", "algorithm.max_grad_norm=-1.0: must be > 0"),
         (["algorithm.entropy_coef=-0.1"], "train", "algorithm.entropy_coef=-0.1: must be >= 0"),
         (["algorithm.gamma=1.5"], "train", "algorithm.gamma=1.5: must lie in [0, 1)"),
-        (["algorithm.hidden_width=0"], "train", "algorithm.hidden_width=0: a layer width must be > 0"),
+        (
+            ["algorithm.hidden_width=0"],
+            "train",
+            "algorithm.hidden_width=0: a layer width must lie in [1, 4096]",
+        ),
+        (
+            ["algorithm.branch_width=300000"],
+            "train",
+            "algorithm.branch_width=300000: a layer width must lie in",
+        ),
+        (
+            ["algorithm.actor_lr=1e9"],
+            "train",
+            "algorithm.actor_lr=1000000000.0: a learning rate must lie in (0, 1]",
+        ),
+        (["seed=99999999999999999999999"], "train", "must lie in [0, 2**32)"),
+        (
+            ["eval.seed=18446744073709551616"],
+            "evaluate",
+            "eval.seed=18446744073709551616: must lie in [0, 2**32)",
+        ),
+        (["device=cpu:7"], "evaluate", "device='cpu:7': the CPU is cpu (or cpu:0)"),
+        (["bound.mip_rel_gap=2"], "bound", "bound.mip_rel_gap=2.0: must lie in [0, 1)"),
+        (["eval.out=results.txt"], "evaluate", "eval.out='results.txt': a JSON file"),
+        (
+            ["algorithm=ncms", "checkpoint=x.pt"],
+            "evaluate",
+            "algorithm=ncms is rule-based and uses no checkpoint",
+        ),
+        (["time.epoch_utc=1850-01-01T00:00:00Z"], "train", "must lie in the years 1950-2100"),
+        (["time.slot_s=1e-9"], "train", "time.slot_s=1e-09: must lie in [1, 86400] s"),
+        (["time.n_slots=30000000"], "train", "time.n_slots=30000000: must be a count in [1, 100000]"),
+        (
+            ["scenario.domains.D1.constellation.altitude_km=1e7"],
+            "train",
+            "altitude_km=10000000.0: must lie in",
+        ),
+        (["links.ebn0_required_db=-500"], "train", "must be >= -1.59 dB (the Shannon limit)"),
         (["algorithm=ncms"], "train", "algorithm='ncms': is rule-based: there is nothing to train"),
         (
             ["algorithm=ncms", "env.action_structure=hierarchical"],
@@ -280,7 +318,12 @@ def test_a_changed_tle_file_is_another_run(tmp_path):
     before = run_identity(compose(["scenario=k4_gps_tle", f"{key}={copy}"]))
     copy.write_text(tle.replace("GPS", "GPs", 1))
     after = run_identity(compose(["scenario=k4_gps_tle", f"{key}={copy}"]))
-    assert [d[0] for d in differences(before, after)] == [f"files.{key}"]
+    assert [d[0] for d in differences(before, after)] == [f"{key}:sha256"]
+    # a byte-identical copy elsewhere is the same input
+    elsewhere = tmp_path / "other" / "gps.tle"
+    elsewhere.parent.mkdir()
+    elsewhere.write_text(copy.read_text())
+    assert differences(after, run_identity(compose(["scenario=k4_gps_tle", f"{key}={elsewhere}"]))) == []
 
 
 # ------------------------------------------------------------------------------------------ crash consistency
@@ -356,3 +399,82 @@ def test_unreadable_archive_results_are_not_reused(tmp_path):
     path = tmp_path / "result.json"
     path.write_bytes(b"\xff\xfe not json")
     assert finished_result(path, "any") is None
+
+
+def test_a_resume_keeps_the_runs_logger(tmp_path, trained, small_plan):
+    import shutil
+
+    folder = tmp_path / "copy"
+    shutil.copytree(trained, folder)
+    cfg = compose(
+        [*SMALL, "train.episodes=4", "train.resume=true", f"train.out_dir={folder}", "logger=tensorboard"]
+    )
+    with pytest.raises(CheckpointError, match="logged to csv; resume it with logger=csv"):
+        train(cfg, plan=small_plan)
+
+
+def test_a_diverged_update_is_named(small_plan):
+    from hicms.algorithms import build_agent
+    from hicms.algorithms.a2c import TrainingDiverged
+    from hicms.env import make_env
+
+    cfg = compose(SMALL)
+    learner = next(iter(build_agent(cfg, make_env(cfg=cfg, plan=small_plan)).learner.learners.values()))
+    logs = {"actor_loss": 0.5, "critic_loss": 0.25}
+    learner._check_finite(logs)  # finite: nothing to say
+    with torch.no_grad():
+        next(learner.actor.parameters()).view(-1)[0] = float("nan")
+    with pytest.raises(
+        TrainingDiverged, match="training diverged: stage .* lower algorithm.actor_lr=0.00025"
+    ):
+        learner._check_finite(logs)
+
+
+GOOD_RESULT = {
+    "status": "ok",
+    "experiment": "sgl_rate",
+    "algorithm": "ncms",
+    "seed": 0,
+    "x": 60.0,
+    "panel": None,
+    "episodes": [
+        {
+            "generated": 10,
+            "completed": 5,
+            "completed_common": 5,
+            "completed_burst": 0,
+            "expired": 5,
+            "dropped": 0,
+            "mcr": 0.5,
+        }
+    ],
+}
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        ({"seed": "abc"}, "seed='abc': expected a int"),
+        ({"seed": 1.5}, "seed=1.5: expected a int"),
+        ({"seed": [0]}, "seed=[0]: expected a int"),
+        ({"experiment": ["sgl_rate"]}, "experiment=['sgl_rate']: expected a str"),
+        ({"spec": "oops"}, "spec='oops': expected a dict"),
+        ({"x": {"a": 1}}, "x={'a': 1}: expected a number or a string"),
+        ({"episodes": []}, "a finished job without its evaluation episodes"),
+        ({"episodes": [{**GOOD_RESULT["episodes"][0], "mcr": 7.5}]}, "episodes[0].mcr=7.5: expected a rate"),
+        (
+            {"episodes": [{**GOOD_RESULT["episodes"][0], "completed": float("nan")}]},
+            "episodes[0].completed=nan",
+        ),
+    ],
+)
+def test_the_report_refuses_a_result_of_the_wrong_shape(tmp_path, capsys, change, named):
+    from hicms.report import main as report_main
+
+    job = tmp_path / "runs" / "sweep" / "0"
+    (job / ".hydra").mkdir(parents=True)
+    (job / ".hydra" / "overrides.yaml").write_text("- +experiment=sgl_rate\n- algorithm=ncms\n")
+    (job / "result.json").write_text(json.dumps({**GOOD_RESULT, **change}))
+    assert report_main([str(tmp_path / "runs"), "--out", str(tmp_path / "report"), "--check"]) == 1
+    out = capsys.readouterr().out
+    assert str(job / "result.json") in out and named in out

@@ -20,6 +20,7 @@ lambda-weighted sum of TD errors, R^ = W + V^-(s); ``target_tau=1`` makes V^- th
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import torch
@@ -29,6 +30,7 @@ from torchrl.objectives.value import GAE, TD0Estimator, ValueEstimatorBase
 
 from hicms.config import ConfigError, require
 from hicms.env.cms_env import REWARD_CLIP
+from hicms.errors import HicmsError
 from hicms.models import Stage, make_actor, make_critic, make_policy
 
 ADVANTAGES = ("td0", "gae")
@@ -55,8 +57,9 @@ class A2CConfig:
 
     def validate(self, path: str) -> None:
         require(0.0 <= self.gamma < 1.0, f"{path}.gamma", self.gamma, "must lie in [0, 1)")
-        require(self.actor_lr > 0, f"{path}.actor_lr", self.actor_lr, "a learning rate must be > 0")
-        require(self.critic_lr > 0, f"{path}.critic_lr", self.critic_lr, "a learning rate must be > 0")
+        for name in ("actor_lr", "critic_lr"):
+            value = getattr(self, name)
+            require(0 < value <= 1, f"{path}.{name}", value, "a learning rate must lie in (0, 1]")
         require(self.minibatch_slots > 0, f"{path}.minibatch_slots", self.minibatch_slots, "must be > 0")
         require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be > 0")
         require(
@@ -66,8 +69,9 @@ class A2CConfig:
         require(self.entropy_coef >= 0, f"{path}.entropy_coef", self.entropy_coef, "must be >= 0")
         require(self.max_grad_norm > 0, f"{path}.max_grad_norm", self.max_grad_norm, "must be > 0")
         require(0.0 < self.target_tau <= 1.0, f"{path}.target_tau", self.target_tau, "must lie in (0, 1]")
-        require(self.branch_width > 0, f"{path}.branch_width", self.branch_width, "a layer width must be > 0")
-        require(self.hidden_width > 0, f"{path}.hidden_width", self.hidden_width, "a layer width must be > 0")
+        for name in ("branch_width", "hidden_width"):
+            value = getattr(self, name)
+            require(0 < value <= 4096, f"{path}.{name}", value, "a layer width must lie in [1, 4096]")
         require(self.advantage in ADVANTAGES, f"{path}.advantage", self.advantage, f"one of {ADVANTAGES}")
         require(0.0 <= self.gae_lambda <= 1.0, f"{path}.gae_lambda", self.gae_lambda, "must lie in [0, 1]")
 
@@ -99,6 +103,10 @@ def standardized(x: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
     mean = (x * weight).sum() / total
     std = (((x - mean) ** 2 * weight).sum() / total).sqrt()
     return (x - mean) / std.clamp_min(1e-8)
+
+
+class TrainingDiverged(HicmsError):
+    """An update that left non-finite losses or parameters: the settings, not the code, are at fault."""
 
 
 class StageLearner(torch.nn.Module):
@@ -158,7 +166,20 @@ class StageLearner(torch.nn.Module):
             tau = self.cfg.target_tau
             for p, tp in zip(self.critic.parameters(), self.target_critic.parameters(), strict=True):
                 tp.lerp_(p, tau)
-        return {k: float(v.detach()) for k, v in out.items()}
+        logs = {k: float(v.detach()) for k, v in out.items()}
+        self._check_finite(logs)
+        return logs
+
+    def _check_finite(self, logs: dict[str, float]) -> None:
+        """A diverged update is named here, not later as a sampling error on NaN probabilities."""
+        params = [*self.actor.parameters(), *self.critic.parameters()]
+        if all(math.isfinite(v) for v in logs.values()) and all(bool(p.isfinite().all()) for p in params):
+            return
+        raise TrainingDiverged(
+            f"training diverged: stage {self.stage.key}'s losses or parameters are not finite after an update "
+            f"(actor_loss={logs['actor_loss']:.3g}, critic_loss={logs['critic_loss']:.3g}); lower "
+            f"algorithm.actor_lr={self.cfg.actor_lr:g} or algorithm.critic_lr={self.cfg.critic_lr:g}"
+        )
 
 
 def owed_credit(credit: torch.Tensor) -> torch.Tensor:
