@@ -478,3 +478,16 @@ def test_the_report_refuses_a_result_of_the_wrong_shape(tmp_path, capsys, change
     assert report_main([str(tmp_path / "runs"), "--out", str(tmp_path / "report"), "--check"]) == 1
     out = capsys.readouterr().out
     assert str(job / "result.json") in out and named in out
+
+
+def test_tles_far_from_the_epoch_are_warned_of_and_refused_past_ten_years(caplog):
+    gps = ["scenario=k4_gps_tle", "time.n_slots=2"]
+    with caplog.at_level("WARNING", logger="hicms.network.contact_plan"):
+        build_contact_plan(plan_config(compose(gps)))
+    assert "days from its TLE epoch" in caplog.text and "time.epoch_utc='2022-10-15T04:00:00Z'" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="hicms.network.contact_plan"):
+        build_contact_plan(plan_config(compose([*gps, "time.epoch_utc=2025-11-20T00:00:00Z"])))
+    assert "days from its TLE epoch" not in caplog.text
+    with pytest.raises(ConfigError, match=r"days from its TLE epoch: more than 3653 days"):
+        build_contact_plan(plan_config(compose([*gps, "time.epoch_utc=2036-06-01T00:00:00Z"])))

@@ -6,6 +6,7 @@ This is what the paper obtained from STK. It is computed once per scenario, in t
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -24,6 +25,8 @@ from hicms.physics.sun import shadow_margin_km, sun_direction, sunlit_seconds
 from hicms.physics.time import gmst_rad, julian_date, parse_epoch_utc, rotate_inertial_to_earth_fixed
 
 SAMPLES_PER_CHUNK = 2_000_000  # satellite-samples propagated at once (about 50 MB of float64 positions)
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -97,6 +100,7 @@ def _domain_propagator(
             )
         tle_set = TleSet(tles)
         at_epoch = f"{where} at time.epoch_utc={epoch.isoformat().replace('+00:00', 'Z')!r}"
+        _check_tle_age(tle_set, epoch, at_epoch)
 
         def tle_positions(times_s: torch.Tensor) -> torch.Tensor:
             with _prefixed(at_epoch):
@@ -119,6 +123,24 @@ def _domain_propagator(
     elements = pattern.elements()
     walker = lambda times_s: propagate_elements(elements, times_s, j2=j2, device=device)  # noqa: E731
     return walker, elements, [""] * con.n_sats
+
+
+# a TLE carries its satellite for days to weeks (sgp4's accuracy degrades by about a km a day in LEO); past
+# TLE_STALE_DAYS a plan is built with a warning, past TLE_MAX_AGE_DAYS it is refused
+TLE_STALE_DAYS = 14.0
+TLE_MAX_AGE_DAYS = 3653.0
+
+
+def _check_tle_age(tle_set: TleSet, epoch, where: str) -> None:
+    ages = tle_set.age_days(epoch)
+    worst = int(np.argmax(ages))
+    what = f"{where}: {tle_set.names[worst]!r} is {ages[worst]:.0f} days from its TLE epoch"
+    if ages[worst] > TLE_MAX_AGE_DAYS:
+        raise ConfigError(
+            f"{what}: more than {TLE_MAX_AGE_DAYS:.0f} days; set time.epoch_utc near the TLEs' epochs"
+        )
+    if ages[worst] > TLE_STALE_DAYS:
+        log.warning("%s (sgp4 is accurate for days to weeks; set time.epoch_utc near the TLEs' epochs)", what)
 
 
 def _check_above_margin(elements: np.ndarray, margin_km: float, path: str) -> None:
