@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from conftest import SMALL
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
 from tiny_scenarios import one_intra_op_thread  # noqa: F401 (autouse fixture)
@@ -25,25 +26,11 @@ from hicms.models import Stage, make_policy
 from hicms.network.contact_plan import build_contact_plan
 from hicms.train import train
 
-SMALL = [
-    "scenario=k2",
-    "time.n_slots=24",
-    "algorithm.minibatch_slots=6",
-    "train.envs=2",
-    "train.progress=false",
-    "eval.episodes=2",
-    "train.checkpoint_every=1",
-]
 # survivals of 4 and 6 slots: the store-and-forward credit has L = 5 lags, under one 6-slot window
 SHORT_LIVED = [
     "scenario.domains.D1.missions.survival_slots=4",
     "scenario.domains.D2.missions.survival_slots=6",
 ]
-
-
-@pytest.fixture(scope="module")
-def small_plan():
-    return build_contact_plan(plan_config(compose(SMALL)))
 
 
 def toy_batch(value, next_value, reward, done, terminated) -> tuple[Stage, TensorDict]:

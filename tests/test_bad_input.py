@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from conftest import SMALL
 
 from hicms.atomic import write_json
 from hicms.checkpoint import CheckpointError
@@ -22,21 +23,6 @@ from hicms.run_config import check_run
 from hicms.train import train
 
 REPO = Path(__file__).resolve().parent.parent
-# K = 2 over 24 slots, updates every 6 slots, two scenarios per round
-SMALL = [
-    "scenario=k2",
-    "time.n_slots=24",
-    "algorithm.minibatch_slots=6",
-    "train.envs=2",
-    "train.progress=false",
-    "eval.episodes=1",
-    "train.checkpoint_every=1",
-]
-
-
-@pytest.fixture(scope="module")
-def small_plan():
-    return build_contact_plan(plan_config(compose(SMALL)))
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ import json
 
 import pytest
 import torch
+from conftest import SMALL
 from tensordict import TensorDict
 
 from hicms.algorithms import ALGORITHMS, build_agent
@@ -18,22 +19,6 @@ from hicms.evaluate import evaluate
 from hicms.models import FourBranchNet, make_actor
 from hicms.network.contact_plan import build_contact_plan
 from hicms.train import train
-
-# a small, fast scenario: K = 2 over 24 slots with updates every 6 slots
-SMALL = [
-    "scenario=k2",
-    "time.n_slots=24",
-    "algorithm.minibatch_slots=6",
-    "train.envs=2",
-    "train.progress=false",
-    "eval.episodes=2",
-    "train.checkpoint_every=1",
-]
-
-
-@pytest.fixture(scope="module")
-def small_plan():
-    return build_contact_plan(plan_config(compose(SMALL)))
 
 
 @pytest.mark.parametrize("algorithm", ALGORITHMS)
