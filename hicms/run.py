@@ -103,9 +103,9 @@ def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
     check_run(cfg, "run")
-    extra = [
-        o for o in HydraConfig.get().overrides.task if not o.startswith(("algorithm=", "train.out_dir="))
-    ]
+    # the other algorithms' rows take the run's scenario and settings, not HICMS's own algorithm settings
+    own = ("algorithm=", "algorithm.", "+algorithm.", "++algorithm.", "train.out_dir=")
+    extra = [o for o in HydraConfig.get().overrides.task if not o.startswith(own)]
     out_root = writable_folder("outputs/main", hydra.utils.to_absolute_path("outputs/main"))
     for name in ("summary.md", "summary.json"):
         (out_root / name).unlink(missing_ok=True)
