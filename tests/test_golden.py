@@ -6,7 +6,7 @@ them as they are; one that should (a new default, a bumped ``RESULTS_VERSION``) 
 - a 216-slot K = 3 rollout of every action structure in both modes under seeded uniform-random feasible
   actions: every slot's observations, masks, rewards and metrics;
 - the parameters and optimiser state of HICMS after two training rounds (K = 3, 72-slot episodes);
-- the CSV tables of ``python -m hicms.report docs/runs``.
+- the paper experiments' CSV tables of ``python -m hicms.report docs/runs``.
 """
 
 from __future__ import annotations
@@ -79,11 +79,13 @@ def training_digest(tmp: Path) -> str:
 
 
 def report_digest(tmp: Path) -> str:
+    """The paper experiments' tables (the archive also holds studies beyond the paper, which grow)."""
+    from hicms.paper_results import PAPER_EXPERIMENTS
     from hicms.report import make_report
 
     make_report(REPO / "docs" / "runs", tmp)
     h = hashlib.sha256()
-    for path in sorted(tmp.glob("*.csv")):
+    for path in sorted(p for p in tmp.glob("*.csv") if p.stem.startswith(tuple(PAPER_EXPERIMENTS))):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:24]
