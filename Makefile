@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# the extras the venv gets: dev (tests, lint), ray and slurm (the distributed launchers, tested by make test)
+EXTRAS ?= dev,ray,slurm
 export WANDB_MODE ?= offline
 export PYTHONUNBUFFERED := 1
 
@@ -15,7 +17,7 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q "torch==2.13.0"
-	$(PY) -m pip install -q -e ".[dev]"
+	$(PY) -m pip install -q -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -39,7 +41,7 @@ export: $(STAMP)
 
 # The paper's evaluation: one Hydra multirun sweep per figure and table (conf/experiment/), then the report.
 # LAUNCHER picks how sweep points run, e.g. LAUNCHER="hydra/launcher=joblib hydra.launcher.n_jobs=2"
-# (docs/experiments.md: joblib, submitit for Slurm, Ray)
+# (docs/experiments.md: joblib, Ray, submitit for Slurm)
 EXPERIMENTS := convergence sgl_rate battery burst_rate burst_survival cm_count scalability
 LAUNCHER ?=
 REPRODUCE_DIR ?= outputs/reproduce
