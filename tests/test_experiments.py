@@ -9,6 +9,7 @@ import json
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -368,27 +369,32 @@ def test_paper_table_mode2_splits_add_up_but_for_the_papers_own_slip():
 
 
 # ------------------------------------------------------------------------------------------ end to end, tiny
+# a tiny sgl_rate sweep of two jobs, learned and rule-based, to be given its seeds and launcher
+SGL_SWEEP = ["algorithm=hicms,ncms", "sgl.fixed_rate_mbps=60"]
+
+
+def run_sweep(sweep_dir: Path, *overrides: str, env: dict[str, str] | None = None) -> None:
+    """``python -m hicms.experiment OVERRIDES`` at TINY's budget into ``sweep_dir``, in a process of its own
+    as a user runs it (the task function is ``__main__``'s, which launchers that pickle it must carry)."""
+    cmd = [sys.executable, "-m", "hicms.experiment", f"hydra.sweep.dir={sweep_dir}", *overrides, *TINY]
+    env = dict(os.environ, PYTHONPATH=str(REPO), **(env or {}))
+    done = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+
+
 @pytest.fixture(scope="module")
 def tiny_runs(tmp_path_factory):
     """One multirun through Hydra (2 jobs in parallel on the joblib launcher, whose workers unpickle the task)
     and a direct job per point of POINTS."""
     root = tmp_path_factory.mktemp("runs")
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    cmd = [
-        sys.executable,
-        "-m",
-        "hicms.experiment",
+    run_sweep(
+        root / "sgl_rate",
         "+experiment=sgl_rate",
-        f"hydra.sweep.dir={root / 'sgl_rate'}",
-        "algorithm=hicms,ncms",
-        "sgl.fixed_rate_mbps=60",
+        *SGL_SWEEP,
         "seed=0",
         "hydra/launcher=joblib",
         "hydra.launcher.n_jobs=2",
-        *TINY,
-    ]
-    done = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr[-3000:]
+    )
     for name, points in POINTS.items():
         for num, point in enumerate(points):
             overrides = [f"+experiment={name}", *point, "seed=0", *TINY]
@@ -431,8 +437,6 @@ def test_tiny_sweeps_run_through_the_report(tiny_runs, tmp_path):
 
 
 def test_a_planned_job_without_a_folder_is_named(tiny_runs, tmp_path):
-    import shutil
-
     copy = tmp_path / "runs"
     shutil.copytree(tiny_runs / "sgl_rate", copy / "sgl_rate")
     shutil.rmtree(copy / "sgl_rate" / "1")
