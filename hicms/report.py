@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import filecmp
 import functools
 import json
 import math
@@ -62,14 +63,20 @@ TAIL_SHARE = 0.1
 HICMS_SERIES = "hicms"
 # Mode 1 before Mode 2 wherever modes are listed
 _MODE_ORDER = {"common": 0, "burst": 1}
-# overrides that make no other sweep point: the seed, checkpoint cadence, and the keys that cannot change a
-# result (hicms.experiment.NOT_IDENTITY: resuming, the archive to reuse, where and how a job logs), but not the
-# experiment's own keys, whose evaluation seed stride does change one
-_NOT_POINT = re.compile(
-    r"^(seed|train\.checkpoint_every|"
-    + "|".join(re.escape(key) for key in NOT_IDENTITY if key != "experiment")
-    + r")(\..*)?$"
-)
+# overrides that cannot change a job's result: checkpoint cadence and hicms.experiment.NOT_IDENTITY's keys
+# (resuming, the archive to reuse, where and how a job logs), but not the experiment's own keys, whose
+# evaluation seed stride does change one
+_NOT_RESULT = ("train.checkpoint_every", *(key for key in NOT_IDENTITY if key != "experiment"))
+
+
+def _keys_pattern(*keys: str) -> re.Pattern[str]:
+    """Matches each of ``keys`` and the keys below it."""
+    return re.compile(r"^(" + "|".join(re.escape(key) for key in keys) + r")(\..*)?$")
+
+
+# overrides that make no other job (what an archived job is known by), and no other sweep point: the seed too
+_NOT_JOB = _keys_pattern(*_NOT_RESULT)
+_NOT_POINT = _keys_pattern("seed", *_NOT_RESULT)
 # overrides that do not change the problem an upper bound is computed for
 _NOT_PROBLEM = re.compile(
     r"^(experiment|algorithm|seed|scenario|mode|train|eval|logger|device|checkpoint|bound|hydra)(\.|$)"
@@ -1033,7 +1040,12 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     (linked sweeps become folders): each sweep's multirun.yaml and each job's result.json and .hydra
     overrides and config, a few hundred kB per sweep, small enough to commit. The report of the archive is
     the report of the runs, and a job of the same configuration run with ``train.reuse_from=DEST`` takes
-    its result (``hicms.experiment.run_point``). Returns the number of files copied."""
+    its result (``hicms.experiment.run_point``). Returns the number of files copied.
+
+    A file already in ``dest`` is replaced only by one of the same job or sweep (``_archived_as``), as when
+    a sweep is archived again once more of its jobs finished. Sweeps of another machine laid out alike (job
+    folders 0, 1, ... of other seeds) would replace other jobs' results: that is refused before anything is
+    copied, naming the files, so each machine's sweeps go into a folder of their own under one archive."""
     root = _runs_root(runs_dir)
     files = find_files(root, RESULT_FILE, "multirun.yaml", "overrides.yaml", "config.yaml")
     chosen = (
@@ -1041,11 +1053,46 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
         + files["multirun.yaml"]
         + [p for name in ("overrides.yaml", "config.yaml") for p in files[name] if p.parent.name == ".hydra"]
     )
-    for path in chosen:
-        target = Path(dest) / path.relative_to(root)
+    copies = [(path, Path(dest) / path.relative_to(root)) for path in chosen]
+    taken = [
+        target
+        for path, target in copies
+        if target.is_file()
+        and not filecmp.cmp(path, target, shallow=False)
+        and _archived_as(target) != _archived_as(path)
+    ]
+    if taken:
+        raise ConfigError(
+            f"--archive={str(dest)!r}: the runs of {runs_dir} would replace files of other jobs or sweeps "
+            f"there ({len(taken)}, e.g. {taken[0]}); nothing was copied: archive the sweeps of each "
+            f"machine (or part of a sweep) into a folder of their own, such as {Path(dest) / 'MACHINE'}"
+        )
+    for path, target in copies:
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(path, target)
-    return len(chosen)
+    return len(copies)
+
+
+def _archived_as(path: Path) -> Any:
+    """What an archived file stands for: a sweep's multirun.yaml for the jobs it plans, a job's result.json
+    and .hydra files for the job, each job as its overrides without those that cannot change its result
+    (``_NOT_JOB``): the same job whatever archive it is reused from, or where it ran."""
+    if path.name == "multirun.yaml":
+        planned = planned_jobs(path)
+        return frozenset(map(_job_of, planned)) if planned else path.read_bytes()
+    job_dir = path.parent.parent if path.parent.name == ".hydra" else path.parent
+    try:
+        if (job_dir / ".hydra" / "overrides.yaml").is_file():
+            overrides = OmegaConf.load(job_dir / ".hydra" / "overrides.yaml")
+        else:
+            overrides = json.loads((job_dir / RESULT_FILE).read_text()).get("overrides", [])
+    except Exception:  # a damaged file stands for nothing but its own bytes
+        return path.read_bytes()
+    return _job_of([str(o) for o in overrides])
+
+
+def _job_of(overrides: list[str] | tuple[str, ...]) -> frozenset[str]:
+    return frozenset(o for o in overrides if not _NOT_JOB.match(override_key(o)))
 
 
 def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) -> str:

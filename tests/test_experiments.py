@@ -446,6 +446,47 @@ def test_a_planned_job_without_a_folder_is_named(tiny_runs, tmp_path):
     )
 
 
+def files_under(folder: Path) -> dict[Path, bytes]:
+    return {p: p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_sweeps_of_two_machines_merge_into_one_archive(tiny_runs, tmp_path, monkeypatch, capsys):
+    """docs/experiments.md's sweep across machines: tiny_runs' sweep (seed 0) and another machine's of the
+    same points at seed 1, each archived into a folder of its own under one archive, give one report whose
+    cells hold both seeds, and a sweep of both seeds against the archive runs nothing again. Both sweeps
+    have jobs 0 and 1: the second archived into the first one's folder is refused, and nothing copied."""
+    other = tmp_path / "other_machine" / "sgl_rate"
+    run_sweep(other, "+experiment=sgl_rate", *SGL_SWEEP, "seed=1")
+    archive = tmp_path / "archive"
+    assert report_main([str(tiny_runs / "sgl_rate"), "--archive", str(archive / "one")]) == 0
+    kept = files_under(archive)
+    assert report_main([str(other), "--archive", str(archive / "one")]) == 2
+    err = capsys.readouterr().err
+    assert "would replace files of other jobs or sweeps there" in err and "nothing was copied" in err
+    assert files_under(archive) == kept
+    assert report_main([str(other), "--archive", str(archive / "two")]) == 0
+
+    summary = make_report(archive, tmp_path / "report")
+    assert summary["problems"] == [] and summary["experiments"] == ["sgl_rate"]
+    rows = {(r["series"], r["metric"]): r for r in read_csv(tmp_path / "report" / "sgl_rate.csv")}
+    for algorithm in ("hicms", "ncms"):
+        row = rows[(algorithm, "completed")]
+        assert (row["n_seeds"], row["expected_seeds"], row["status"]) == ("2", "2", "ok")
+
+    def ran(*args, **kwargs):
+        raise RuntimeError("ran again")
+
+    monkeypatch.setattr(experiment, "train", ran)
+    monkeypatch.setattr(experiment, "evaluate", ran)
+    sweep = [*SGL_SWEEP, "seed=0,1", *TINY]
+    assert experiment.pending_jobs(archive, ["sgl_rate"], sweep)["sgl_rate"] == (4, [])
+    sources = set()
+    for num, job in enumerate(experiment.sweep_jobs("sgl_rate", [*sweep, f"train.reuse_from={archive}"])):
+        taken = run_point(compose(job), tmp_path / "reuse" / str(num), job)
+        sources.add(Path(taken["reused_from"]).relative_to(archive.resolve()).parts[0])
+    assert num == 3 and sources == {"one", "two"}
+
+
 # ------------------------------------------------------------------------------------------ fixture runs
 def fake_job(
     folder: Path,
@@ -611,6 +652,26 @@ def test_an_archive_of_the_runs_gives_the_same_report(tmp_path):
     assert read_csv(tmp_path / "report" / "sgl_rate.csv") == read_csv(
         tmp_path / "report_of_archive" / "sgl_rate.csv"
     )
+
+
+def test_archiving_a_sweep_again_replaces_its_own_jobs_only(tmp_path, capsys):
+    """A sweep archived again once its failed job reran ok replaces that job's files; another sweep laid out
+    alike (job folder 0 of another seed) is refused whole, before anything is copied."""
+    runs, other, archive = tmp_path / "runs", tmp_path / "other", tmp_path / "archive"
+    fake_job(runs / "0", "sgl_rate", "hicms", 0, 20, [10], status="failed")
+    fake_job(runs / "1", "sgl_rate", "ncms", 0, 20, [7])
+    assert report_main([str(runs), "--archive", str(archive)]) == 0
+    shutil.rmtree(runs / "0")
+    fake_job(runs / "0", "sgl_rate", "hicms", 0, 20, [10], extra=("train.resume=true",))
+    assert report_main([str(runs), "--archive", str(archive)]) == 0
+    assert json.loads((archive / "0" / "result.json").read_text())["status"] == "ok"
+    fake_job(other / "0", "sgl_rate", "hicms", 1, 20, [12])
+    fake_job(other / "1", "sgl_rate", "ncms", 0, 20, [7])  # the same job as runs/1
+    kept = files_under(archive)
+    assert report_main([str(other), "--archive", str(archive)]) == 2
+    err = capsys.readouterr().err
+    assert f"there (2, e.g. {archive / '0' / 'result.json'}); nothing was copied" in err
+    assert files_under(archive) == kept
 
 
 def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
