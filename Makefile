@@ -3,8 +3,10 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-# the extras the venv gets: dev (tests, lint), ray and slurm (the distributed launchers, tested by make test)
-EXTRAS ?= dev,ray,slurm
+# the extras a new venv gets: dev (tests, lint); CI adds ray and slurm (the distributed launchers, whose tests
+# make test skips with a reason where they are absent): make test EXTRAS=dev,ray,slurm. Ray is left out of
+# the default because torchrl imports it whenever it is installed (about 2 s more for every process)
+EXTRAS ?= dev
 export WANDB_MODE ?= offline
 export PYTHONUNBUFFERED := 1
 

@@ -182,7 +182,7 @@ QUICK = ["scenario=k2", "time.n_slots=6", "eval.episodes=1", "++algorithm.miniba
     [
         ("hicms.train", [*QUICK, "train.episodes=1", "train.out_dir=a_file"], ["train.out_dir=", "a_file"]),
         ("hicms.train", [*QUICK, "algorithm.rmsprop_alpha=2"], ["algorithm.rmsprop_alpha=2.0"]),
-        ("hicms.evaluate", [*QUICK, "algorithm=ncms", "eval.out=."], ["eval.out='", "is a folder"]),
+        ("hicms.evaluate", [*QUICK, "algorithm=ncms", "eval.out=a_dir.json"], ["eval.out='", "is a folder"]),
         ("hicms.evaluate", [*QUICK, "algorithm=ncms", "device=tpu"], ["device='tpu'"]),
         (
             "hicms.evaluate",
@@ -201,6 +201,7 @@ QUICK = ["scenario=k2", "time.n_slots=6", "eval.episodes=1", "++algorithm.miniba
 )
 def test_entry_points_print_the_named_error_without_a_traceback(tmp_path, module, args, names):
     (tmp_path / "a_file").write_text("not a folder")
+    (tmp_path / "a_dir.json").mkdir()
     proc = run_module(module, *args, cwd=tmp_path)
     assert_named(proc, *names)
 

@@ -231,7 +231,7 @@ BAD_STATIONS = [
         "nan_altitude",
         [HEADER, "Kiruna,67.86,20.96,nan,x"],
         2,
-        "station 'Kiruna': altitude_m=nan: must lie in",
+        "station 'Kiruna': altitude_m=nan: expected a finite number",
     ),
     ("short_row", [HEADER, "Kiruna,67.86,20.96"], 2, "row 1 has 3 fields, the header 5"),
     ("long_row", [HEADER, KIRUNA + ",spare"], 2, "row 1 has 6 fields, the header 5"),
@@ -390,7 +390,7 @@ def test_plan_settings_outside_their_physical_range(override, message):
         ),
         (
             "missions.priority.values.OM.data_volume=inf",
-            "missions.priority.values.OM.data_volume=inf: must be",
+            "missions.priority.values.OM.data_volume=inf: expected a finite number",
         ),
         (
             "+missions.priority.values.XM={}",
