@@ -187,12 +187,13 @@ def result_problem(result: Any) -> str | None:
     episodes = result.get("episodes")
     if not isinstance(episodes, list) or not episodes or not all(isinstance(e, dict) for e in episodes):
         return "a finished job without its evaluation episodes"
+    # a field a metric needs but the result lacks is named where the metric is read (``seed_value``)
     for i, episode in enumerate(episodes):
-        for name in EPISODE_FIELDS:
-            value = episode.get(name)
+        for name in (f for f in EPISODE_FIELDS if f in episode):
+            value = episode[name]
             if not isinstance(value, int) or isinstance(value, bool) or value < 0:
                 return f"episodes[{i}].{name}={value!r}: expected a count"
-        mcr = episode.get("mcr")
+        mcr = episode.get("mcr", 0.0)
         if not isinstance(mcr, int | float) or isinstance(mcr, bool) or not 0.0 <= mcr <= 1.0:
             return f"episodes[{i}].mcr={mcr!r}: expected a rate in [0, 1]"
     return None

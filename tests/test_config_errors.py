@@ -24,8 +24,8 @@ def plan_error(overrides: list[str]) -> str:
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
-        ([f"{D1}.altitude_km=-5"], f"{D1}.altitude_km=-5.0: must be > 0"),
-        ([f"{D1}.altitude_km=0"], f"{D1}.altitude_km=0.0: must be > 0"),
+        ([f"{D1}.altitude_km=-5"], f"{D1}.altitude_km=-5.0: must lie in (0, 100000] km"),
+        ([f"{D1}.altitude_km=0"], f"{D1}.altitude_km=0.0: must lie in (0, 100000] km"),
         ([f"{D1}.planes=0"], f"{D1}.planes=0: must be a positive count"),
         ([f"{D1}.sats_per_plane=-2"], f"{D1}.sats_per_plane=-2: must be a positive count"),
         (

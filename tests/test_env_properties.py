@@ -343,7 +343,8 @@ def test_invariants_hold_under_random_feasible_actions(
     relay_credit=st.sampled_from(RELAY_CREDITS),
     tms_aux_when=st.sampled_from(TMS_AUX_WHEN),
     seed=st.integers(0, 10_000),
-    ncs_storage=st.sampled_from([2.0, 6.0, 60.0]),
+    # the smallest holds one of D2's 3 Gbit missions (a larger mission than the storage is refused)
+    ncs_storage=st.sampled_from([3.0, 6.0, 60.0]),
     ncs_battery_kj=st.sampled_from([3.0, 6.0, 100.0]),
     load=st.sampled_from([1.0, 8.0]),
 )

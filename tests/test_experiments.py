@@ -596,8 +596,8 @@ def fake_job(
             "completed": c,
             "completed_common": c,
             "completed_burst": 0,
-            "mcr": c / 100.0,
-            "generated": 100,
+            "mcr": c / max(100, c),  # a rate, as the env reports it
+            "generated": max(100, c),
             **({"per_domain": per_domain} if per_domain is not None else {}),
         }
         for i, c in enumerate(completed)

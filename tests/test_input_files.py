@@ -174,7 +174,10 @@ def test_an_empty_tle_file_is_named(tmp_path):
         read_tle_file(path)
 
 
-def test_an_epoch_far_from_the_tles_names_epoch_file_satellite_and_sgp4_error():
+def test_an_epoch_far_from_the_tles_names_epoch_file_satellite_and_sgp4_error(monkeypatch):
+    # past the age limit the plan is refused before sgp4 runs (tests/test_bad_input.py); without the limit,
+    # sgp4's own failure is named
+    monkeypatch.setattr("hicms.network.contact_plan.TLE_MAX_AGE_DAYS", float("inf"))
     message = plan_error(["scenario=k4_gps_tle", "time.epoch_utc=1990-01-01T00:00:00Z"])
     assert message.startswith(f"{TLE_KEY}='tle/gps.tle' at time.epoch_utc='1990-01-01T00:00:00Z': ")
     assert "sgp4 cannot propagate 'GPS BIIF-3  (PRN 24)' (catalogue number 38833, TLE epoch " in message
