@@ -337,6 +337,17 @@ def code_commit() -> str | None:
     return f"{head} (with uncommitted changes)" if dirty else head
 
 
+_RUNNING_CODE: list[str | None] = []
+
+
+def running_code() -> str | None:
+    """The commit of the code this process runs: ``code_commit()`` when it first asks, not at each job (a
+    sweep's process keeps the modules it imported while the checkout moves on)."""
+    if not _RUNNING_CODE:
+        _RUNNING_CODE.append(code_commit())
+    return _RUNNING_CODE[0]
+
+
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
     """Train and/or evaluate one sweep point into ``job_dir``; returns (and writes) its result.json.
 
@@ -376,7 +387,7 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
         "experiment": None,
         "overrides": list(overrides),
         "identity": identity,
-        "code": code_commit(),
+        "code": running_code(),
     }
     try:
         record.update(point_of(cfg))
