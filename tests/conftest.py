@@ -22,6 +22,20 @@ SMALL = [
 ]
 
 
+# some errors surface only while the plan is built: two slots keep that quick
+FEW_SLOTS = ["time.n_slots=2"]
+
+
+def plan_error(overrides: list[str]) -> str:
+    """The ConfigError message that building the plan of ``overrides`` (over two slots) raises."""
+    from hicms.config import ConfigError, compose, plan_config
+    from hicms.network.contact_plan import build_contact_plan
+
+    with pytest.raises(ConfigError) as info:
+        build_contact_plan(plan_config(compose(overrides + FEW_SLOTS)))
+    return str(info.value)
+
+
 @pytest.fixture(scope="session")
 def small_plan():
     from hicms.config import compose, plan_config

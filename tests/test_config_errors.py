@@ -5,20 +5,12 @@ from __future__ import annotations
 import re
 
 import pytest
+from conftest import plan_error
 from omegaconf import OmegaConf
 
-from hicms.config import ConfigError, compose, env_setup, integer_key, plan_config
-from hicms.network.contact_plan import build_contact_plan
+from hicms.config import ConfigError, compose, env_setup, integer_key
 
 D1 = "scenario.domains.D1.constellation"
-# some errors surface only while the plan is built: two slots keep that quick
-FEW_SLOTS = ["time.n_slots=2"]
-
-
-def plan_error(overrides: list[str]) -> str:
-    with pytest.raises(ConfigError) as info:
-        build_contact_plan(plan_config(compose(overrides + FEW_SLOTS)))
-    return str(info.value)
 
 
 @pytest.mark.parametrize(

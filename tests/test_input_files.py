@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from conftest import FEW_SLOTS, plan_error
 
 from hicms.config import DATA_DIR, ConfigError, compose, env_setup, plan_config
 from hicms.env import make_env
@@ -19,13 +20,6 @@ from hicms.physics.orbits import TleSet, read_tle_file, tle_checksum
 GPS = DATA_DIR / "tle" / "gps.tle"
 GPS_LINES = GPS.read_text().splitlines()  # 3-line format: name, line 1, line 2 of each satellite
 TLE_KEY = "scenario.domains.D4.constellation.tle_file"
-FEW_SLOTS = ["time.n_slots=2"]
-
-
-def plan_error(overrides: list[str]) -> str:
-    with pytest.raises(ConfigError) as info:
-        build_contact_plan(plan_config(compose(overrides + FEW_SLOTS)))
-    return str(info.value)
 
 
 def with_checksum(line: str) -> str:
