@@ -52,7 +52,7 @@ class MissionClass:
 def mission_classes(
     domains: list[DomainConfig], n_slots: int, gen: MissionGenConfig, burst: BurstConfig
 ) -> list[MissionClass]:
-    """Common missions per domain and, in Mode 2, burst CMs (MODEL.md section 7). Burst CMs replace common ones,
+    """Common missions per domain and, in Mode 2, burst CMs (docs/model.md, "Missions"). Burst CMs replace common ones,
     so Mode 2 keeps Mode 1's total; only ``burst.rate_on_top`` adds an explicit rate's burst CMs on top of the
     common CMs that ``burst.share`` leaves, so the total grows with the rate (the burst-rate figure's reading,
     docs/model.md). Without a rate the share's bursts are the rate's, and the two readings agree."""

@@ -1,4 +1,4 @@
-"""The paper's published numbers, for the report to set beside ours (shared/spec/MODEL.md section 14).
+"""The paper's published numbers, for the report to set beside ours (the paper's scalability table).
 
 ``SCALABILITY[mode][K][algorithm]`` is the table "Different algorithms' performance under different the number
 of domains": total completed missions with K domains, in Mode 1 (``common``) and Mode 2 (``burst``, with its

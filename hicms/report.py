@@ -20,6 +20,7 @@ import argparse
 import csv
 import filecmp
 import functools
+import itertools
 import json
 import math
 import os
@@ -61,6 +62,11 @@ OK, FAILED, NO_RESULT, UNREADABLE, NOT_STARTED = (
 )
 # the training-curve summary of convergence tables: mean training MCR over this share of the last episodes
 TAIL_SHARE = 0.1
+# unlearning, measured on each seed's training MCR: the peak of its rolling mean over ROLLING_EPISODES
+# episodes against the mean of its last LAST_EPISODES; a seed unlearns where the drop exceeds the tolerance
+ROLLING_EPISODES = 25
+LAST_EPISODES = 50
+UNLEARNING_TOLERANCE = 0.015
 # the series every ratio table divides by the others: the paper claims HICMS over each baseline
 HICMS_SERIES = "hicms"
 # Mode 1 before Mode 2 wherever modes are listed
@@ -501,15 +507,32 @@ def fmt(value: float | None, like: float | None = None) -> str:
     return f"{value:.0f}" if scale >= 10 else f"{value:.2f}" if scale >= 1 else f"{value:.4f}"
 
 
+def peak_and_last(history: list[float]) -> tuple[float, float]:
+    """The peak of a training curve's ``ROLLING_EPISODES``-episode rolling mean (the mean of the whole curve
+    where it is shorter) and the mean of its last ``LAST_EPISODES`` episodes."""
+    window = min(ROLLING_EPISODES, len(history))
+    sums = [0.0, *itertools.accumulate(history)]
+    peak = max((sums[i + window] - sums[i]) / window for i in range(len(history) - window + 1))
+    last = history[-LAST_EPISODES:]
+    return peak, sum(last) / len(last)
+
+
+TRAINING_METRICS = ("train_tail", "train_peak", "train_last50")
+
+
 def seed_value(job: Job, metric: str) -> float:
-    """One seed's value: its mean over its evaluation episodes (``train_tail``: over its last training
-    episodes)."""
-    if metric == "train_tail":
+    """One seed's value: its mean over its evaluation episodes; of its training MCR curve for
+    ``TRAINING_METRICS`` (``train_tail``: the mean of its last ``TAIL_SHARE`` of episodes, ``train_peak`` and
+    ``train_last50``: ``peak_and_last``), NaN for a job without one (a rule-based algorithm)."""
+    if metric in TRAINING_METRICS:
         history = [h["mcr"] for h in job.result.get("history") or []]
         if not history:
             return math.nan
-        tail = history[-max(1, math.ceil(TAIL_SHARE * len(history))) :]
-        return sum(tail) / len(tail)
+        if metric == "train_tail":
+            tail = history[-max(1, math.ceil(TAIL_SHARE * len(history))) :]
+            return sum(tail) / len(tail)
+        peak, last = peak_and_last(history)
+        return peak if metric == "train_peak" else last
     episodes = job.result.get("episodes") or []
     try:
         values = [metric_value(e, metric) for e in episodes]
@@ -741,6 +764,61 @@ def experiment_tables(
         ):
             text.append(f"**{label}: HICMS / baseline** (ratio of the means over seeds)\n\n" + ratios)
     return "\n\n".join(text), rows
+
+
+def learning_table(cells: list[Cell]) -> tuple[str, list[dict[str, Any]]]:
+    """Unlearning as a measured property: for every cell of a learned algorithm (one whose runs have
+    training curves), the peak of the rolling-mean training MCR and the mean of the last episodes over
+    seeds, the largest drop of a seed from its own peak, and how many seeds drop by more than
+    ``UNLEARNING_TOLERANCE``."""
+    learned = [c for c in cells if c.runs and any(j.result.get("history") for j in c.runs.values())]
+    if not learned:
+        return "", []
+    has_panel = any(c.panel is not None for c in learned)
+    order = {p: i for i, p in enumerate(_places(learned))}
+    series = {s: i for i, s in enumerate(_series_order(learned))}
+    body, rows = [], []
+    for cell in sorted(learned, key=lambda c: (order[(c.panel, c.x)], series[c.series])):
+        curves = {s: [h["mcr"] for h in j.result.get("history") or []] for s, j in sorted(cell.runs.items())}
+        per_seed = {s: peak_and_last(h) for s, h in curves.items() if h}
+        drops = [peak - last for peak, last in per_seed.values()]
+        peak, last = cell_stat(cell, "train_peak"), cell_stat(cell, "train_last50")
+        unlearning = sum(d > UNLEARNING_TOLERANCE for d in drops)
+        place = ([str(cell.panel)] if has_panel else []) + [str(cell.x)]
+        body.append(
+            [*place, cell.series, peak.text(), last.text(), f"{max(drops):.4f}", f"{unlearning}/{len(drops)}"]
+        )
+        for metric, stat in (("train_peak", peak), ("train_last50", last)):
+            rows.append(
+                {
+                    "panel": cell.panel,
+                    "x": cell.x,
+                    "series": cell.series,
+                    "algorithm": cell.algorithm,
+                    "metric": metric,
+                    "n_seeds": stat.n,
+                    "expected_seeds": stat.expected,
+                    "status": "ok" if stat.complete else "incomplete",
+                    "mean": stat.mean,
+                    "ci95": stat.ci95,
+                    "max_drop": max(drops),
+                    "unlearning_seeds": unlearning,
+                }
+            )
+    head = (["panel"] if has_panel else []) + [
+        "x",
+        "series",
+        f"peak of {ROLLING_EPISODES}-episode mean",
+        f"last {LAST_EPISODES} episodes",
+        "largest seed drop",
+        f"seeds dropping > {UNLEARNING_TOLERANCE}",
+    ]
+    text = (
+        f"**Unlearning: training MCR, peak of the {ROLLING_EPISODES}-episode rolling mean against the mean "
+        f"of the last {LAST_EPISODES} episodes** (mean ± 95 % CI over seeds; a seed's drop is its own peak "
+        f"less its own last-{LAST_EPISODES} mean)\n\n" + markdown_table(head, body)
+    )
+    return text, rows
 
 
 def ratio_table(
@@ -1056,6 +1134,7 @@ def make_report(
             files["png"].append(f"{stem}.png")
             lines.append(f"![{stem}]({stem}.png)\n")
         tables = [(exp.name, experiment_tables(exp, cells, metrics))]
+        tables.append((f"{exp.name}_learning", learning_table(cells)))
         if exp.name == "scalability":
             tables.append(("scalability_vs_paper", paper_comparison(cells)))
         tables.append((f"{exp.name}_bound", bound_table(exp, bounds)))
@@ -1065,7 +1144,7 @@ def make_report(
             if stem == "scalability_vs_paper":
                 lines.append(
                     "### Beside the paper's table\n\nOur stations, orbits and geometry differ from "
-                    "the paper's (MODEL.md section 14): the orderings and ratios are what should "
+                    "the paper's (docs/model.md): the orderings and ratios are what should "
                     "reproduce.\n"
                 )
             lines.append(table + "\n")

@@ -1,7 +1,7 @@
 """Hand-computed slots of CmsEnv on the three-satellite scenarios of ``tiny_scenarios``.
 
 Satellites: 0 (D1, CS, E_max 200 kJ, E_min 50 kJ, B_max 120 Gbit), 1 (D1, NCS, 100 kJ, 25 kJ, 60 Gbit
-unless a test changes it), 2 (D2, CS). Energy model (MODEL.md section 8), tau = 100 s: E_o = P_o tau = 500 J;
+unless a test changes it), 2 (D2, CS). Energy model (docs/model.md), tau = 100 s: E_o = P_o tau = 500 J;
 sending V Gbit at R Mbps costs V * 1000 / R * P_tx (P_tx = 20 W), receiving it V * 1000 / R * P_sr (10 W) at
 the sender's rate; harvest P_h min(tau, sunlit) with P_h = 20 W, clipped at E_max. Every number below is
 worked out in its comment.

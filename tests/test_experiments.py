@@ -29,7 +29,7 @@ from hicms.experiment import experiment_config, experiment_names, job_identity, 
 from hicms.missions import mission_classes
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
 from hicms.report import main as report_main
-from hicms.report import make_report
+from hicms.report import make_report, peak_and_last
 
 EXPERIMENTS = list(PAPER_EXPERIMENTS)
 BEYOND_PAPER = ["ablation_k3"]
@@ -581,9 +581,11 @@ def fake_job(
     x_override=None,
     extra=(),
     per_domain=None,
+    history=(0.5,),
 ):
     """A job folder as hicms.experiment leaves it, with known numbers (``completed`` per evaluation
-    episode, ``per_domain`` in each episode when given); status None leaves a folder without result.json."""
+    episode, ``per_domain`` in each episode when given, ``history`` the training MCR per episode); status None
+    leaves a folder without result.json."""
     x_override = x_override or f"sgl.fixed_rate_mbps={x}"
     overrides = [f"algorithm={algorithm}", x_override, f"seed={seed}", f"+experiment={experiment}", *extra]
     (folder / ".hydra").mkdir(parents=True)
@@ -615,7 +617,9 @@ def fake_job(
         "status": status,
     }
     if status == "ok":
-        result.update(episodes=episodes, history=[{"episode": 0, "mcr": 0.5}])
+        result.update(
+            episodes=episodes, history=[{"episode": i, "mcr": m} for i, m in enumerate(history)]
+        )
     else:
         result.update(error="RuntimeError: boom")
     (folder / "result.json").write_text(json.dumps(result))
@@ -651,6 +655,42 @@ def test_report_recomputes_means_and_t_intervals(tmp_path):
     # beside each metric's table, HICMS over every baseline: (46 / 3) / 70
     ratios = text.split("**completed: HICMS / baseline**")[1].split("**")[0]
     assert "| sgl.fixed_rate_mbps | ncms |" in ratios and "| 20 | 0.219 |" in ratios
+
+
+def test_peak_and_last_of_a_training_curve_by_hand():
+    # 50 episodes at 0.9 then 50 at 0.8: every 25-episode window within the first half peaks at 0.9
+    assert peak_and_last([0.9] * 50 + [0.8] * 50) == pytest.approx((0.9, 0.8), abs=1e-12)
+    # the best 25-episode window is the block of 0.95; the last 50 are 5 of it and 45 of 0.94
+    curve = [0.5] * 30 + [0.95] * 25 + [0.94] * 45
+    assert peak_and_last(curve) == pytest.approx((0.95, (5 * 0.95 + 45 * 0.94) / 50), abs=1e-12)
+    # a window straddling two blocks: 0.0 x 24, then 1.0 x 26: the peak is the last 25 (all 1.0), the
+    # window one earlier is 24/25
+    assert peak_and_last([0.0] * 24 + [1.0] * 26)[0] == pytest.approx(1.0, abs=1e-12)
+    # shorter than the window: the whole curve's mean, for both
+    assert peak_and_last([0.2, 0.4]) == pytest.approx((0.3, 0.3), abs=1e-12)
+
+
+def test_unlearning_is_tabulated_for_learned_algorithms_only(tmp_path):
+    runs = tmp_path / "runs"
+    curves = {0: [0.9] * 50 + [0.8] * 50, 1: [0.5] * 30 + [0.95] * 25 + [0.94] * 45}
+    for seed, curve in curves.items():
+        fake_job(runs / "sweep" / f"h{seed}", "sgl_rate", "hicms", seed, 20, [10], history=curve)
+        fake_job(runs / "sweep" / f"n{seed}", "sgl_rate", "ncms", seed, 20, [7], history=())
+    make_report(runs, tmp_path / "report")
+    rows = {r["metric"]: r for r in read_csv(tmp_path / "report" / "sgl_rate_learning.csv")}
+    assert {r["series"] for r in read_csv(tmp_path / "report" / "sgl_rate_learning.csv")} == {"hicms"}
+    peaks, lasts = [0.9, 0.95], [0.8, (5 * 0.95 + 45 * 0.94) / 50]
+    assert float(rows["train_peak"]["mean"]) == pytest.approx(sum(peaks) / 2, abs=1e-12)
+    assert float(rows["train_last50"]["mean"]) == pytest.approx(sum(lasts) / 2, abs=1e-12)
+    # seed 0 drops by 0.1 (unlearns), seed 1 by 0.009 (within the 0.015 tolerance)
+    assert float(rows["train_peak"]["max_drop"]) == pytest.approx(0.1, abs=1e-12)
+    assert rows["train_peak"]["unlearning_seeds"] == "1"
+    # two seeds: the t-interval's half-width is t(0.975, 1) |a - b| / 2
+    peak_ci, last_ci = (stats.t.ppf(0.975, 1) * abs(v[0] - v[1]) / 2 for v in (peaks, lasts))
+    assert float(rows["train_last50"]["ci95"]) == pytest.approx(last_ci, rel=1e-9)
+    text = (tmp_path / "report" / "report.md").read_text()
+    line = f"| 20 | hicms | 0.9250 ± {peak_ci:.4f} | {sum(lasts) / 2:.4f} ± {last_ci:.4f} | 0.1000 | 1/2 |"
+    assert line in text
 
 
 def test_extra_metrics_are_tabulated_where_the_runs_recorded_them(tmp_path, capsys):

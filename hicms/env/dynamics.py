@@ -1,4 +1,4 @@
-"""One slot of the CMS dynamics (MODEL.md section 9), vectorized over a batch of scenarios and all missions.
+"""One slot of the CMS dynamics (docs/model.md, "One slot"), vectorized over a batch of scenarios and all missions.
 
 Stored missions live in a fixed-width buffer per scenario ([B, W], ``holder`` = N marks a free entry, so the
 holder is itself the scatter index of every per-satellite sum, N collecting what belongs to no satellite). Every
