@@ -3,7 +3,7 @@
 Each network reads a joint state [..., n_agents, 4, E] (4 feature types x E entities: the satellite and its
 relays), passes each feature type through its own FC input layer, concatenates the four outputs, applies one
 more FC layer (ReLU throughout) and ends in a linear head: logits for a masked softmax (actor) or a value
-(critic). Parameters are stacked over agents and applied in one batched matmul, as TorchRL's
+(critic). Parameters are stacked over agents and applied in one batched matmul per layer, as TorchRL's
 ``MultiAgentMLP(share_params=False)`` does; ``share_params=True`` uses one set for the whole group.
 """
 
@@ -57,7 +57,8 @@ def batched_orthogonal(shape: tuple[int, ...], gain: float) -> torch.Tensor:
 
 
 class AgentLinear(nn.Module):
-    """y_i = x_i W_i + b_i for each agent i (or one shared W), orthogonally initialised."""
+    """The weights W_i [n_in, n_out] and biases b_i of one layer, one set per agent (or one shared set), over
+    optional lead dims (the feature branch), orthogonally initialised; ``FourBranchNet`` applies them."""
 
     def __init__(
         self,
@@ -73,17 +74,15 @@ class AgentLinear(nn.Module):
         self.weight = nn.Parameter(batched_orthogonal((copies, *lead, n_in, n_out), gain))
         self.bias = nn.Parameter(torch.zeros(copies, *lead, 1, n_out))
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        # einsum lowers to one bmm over agents; a broadcast matmul would expand the weights to the batch
-        lead = "f" if self.weight.dim() == 4 else ""
-        bias = self.bias.squeeze(-2)
-        if self.weight.shape[0] == 1:
-            return torch.einsum(f"...n{lead}i,{lead}io->...n{lead}o", x, self.weight[0]) + bias[0]
-        return torch.einsum(f"...n{lead}i,n{lead}io->...n{lead}o", x, self.weight) + bias
-
 
 class FourBranchNet(nn.Module):
-    """Four FC input branches (one per feature type), concatenated, one FC layer, a linear head."""
+    """Four FC input branches (one per feature type), concatenated, one FC layer, a linear head.
+
+    The layers run agent-major: every row of the batch (its leading dims flattened, M rows) passes each
+    agent's (and branch's) weights in one ``bmm`` over agents, activations stay in that [agents, M, width]
+    layout between layers (one reordering, where the four branches are concatenated), and bias and ReLU are
+    applied in place. This is the arithmetic of ``einsum("...ni,nio->...no")`` layer by layer, bit for bit,
+    with fewer copies of the activations (docs/performance.md)."""
 
     def __init__(
         self,
@@ -106,10 +105,22 @@ class FourBranchNet(nn.Module):
         self.head = AgentLinear(n_agents, hidden_width, n_out, share_params, head_gain)
 
     def forward(self, joint_state: torch.Tensor) -> torch.Tensor:
-        # joint_state [..., n, 4, E] -> branches [..., n, 4, b] (the lead dim of the weights is the branch)
-        x = torch.relu(self.branches(joint_state))
-        x = torch.relu(self.joint(x.flatten(-2)))
-        return self.head(x)
+        """[..., n, 4, E] joint states -> [..., n, n_out]."""
+        branches, joint, head = self.branches, self.joint, self.head
+        *batch, n, f, e = joint_state.shape
+        b, out = branches.weight.shape[-1], head.weight.shape[-1]
+        if branches.weight.shape[0] == 1:  # one set for the group: the agents join the rows
+            x = joint_state.reshape(-1, f, e).transpose(0, 1)  # [f, M n, E]
+            x = torch.bmm(x, branches.weight[0]).add_(branches.bias[0]).relu_()  # [f, M n, b]
+            x = x.permute(1, 0, 2).reshape(-1, f * b)  # [M n, 4 b]
+            x = torch.mm(x, joint.weight[0]).add_(joint.bias[0, 0]).relu_()
+            return torch.mm(x, head.weight[0]).add_(head.bias[0, 0]).view(*batch, n, out)
+        x = joint_state.reshape(-1, n * f, e).transpose(0, 1)  # [n f, M, E]
+        x = torch.bmm(x, branches.weight.view(n * f, e, b)).add_(branches.bias.view(n * f, 1, b)).relu_()
+        x = x.view(n, f, -1, b).permute(2, 0, 1, 3).reshape(-1, n, f * b)  # [M, n, 4 b]
+        x = torch.bmm(x.transpose(0, 1), joint.weight).add_(joint.bias).relu_()  # [n, M, h]
+        x = torch.bmm(x, head.weight).add_(head.bias)  # [n, M, n_out]
+        return x.transpose(0, 1).reshape(*batch, n, out)
 
 
 def make_actor(stage: Stage, branch_width: int, hidden_width: int, share_params: bool) -> ProbabilisticActor:

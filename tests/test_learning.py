@@ -49,6 +49,30 @@ def test_four_branch_net_keeps_agents_apart():
     assert torch.allclose(out[:, 0], out[:, 2])  # one parameter set for the group
 
 
+def per_agent_reference(net: FourBranchNet, x: torch.Tensor, agent: int) -> torch.Tensor:
+    """One agent's output, layer by layer with ``torch.nn.functional.linear`` (the paper's network)."""
+    linear = torch.nn.functional.linear
+    copy = 0 if net.branches.weight.shape[0] == 1 else agent
+    w, bias = net.branches.weight[copy], net.branches.bias[copy, :, 0]  # [4, E, b], [4, b]
+    branches = [torch.relu(linear(x[..., agent, f, :], w[f].T, bias[f])) for f in range(4)]
+    hidden = torch.relu(linear(torch.cat(branches, -1), net.joint.weight[copy].T, net.joint.bias[copy, 0]))
+    return linear(hidden, net.head.weight[copy].T, net.head.bias[copy, 0])
+
+
+@pytest.mark.parametrize("share_params", [False, True])
+@pytest.mark.parametrize("batch", [(), (1,), (7,), (2, 3)])
+def test_four_branch_net_is_the_per_agent_network(share_params, batch):
+    torch.manual_seed(0)
+    net = FourBranchNet(3, 5, 6, 8, 16, share_params=share_params, head_gain=1.0)
+    for p in net.parameters():  # biases start at zero: give them values
+        p.data.uniform_(-1.0, 1.0)
+    x = torch.rand(*batch, 3, 4, 5)
+    y = net(x)
+    assert y.shape == (*batch, 3, 6)
+    for agent in range(3):
+        assert torch.allclose(y[..., agent, :], per_agent_reference(net, x, agent), atol=1e-5)
+
+
 def test_orthogonal_init_per_agent():
     net = FourBranchNet(2, 5, 6, 8, 16, share_params=False, head_gain=1.0)
     w = net.joint.weight[1]  # [32, 16]: orthonormal columns (gain sqrt 2)
