@@ -31,11 +31,12 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def extract(commit: str, into: Path) -> None:
     """``hicms`` and ``conf`` of ``commit`` under ``into``."""
-    archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", "--format=tar", commit, "hicms", "conf"],
-        check=True,
-        capture_output=True,
-    ).stdout
+    done = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", "--format=tar", commit, "hicms", "conf"], capture_output=True
+    )
+    if done.returncode != 0:  # a shallow clone, or a commit of another repository
+        sys.exit(f"train_ab: commit {commit!r} is not in {ROOT}'s history: {done.stderr.decode().strip()}")
+    archive = done.stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(into, filter="data")
 
