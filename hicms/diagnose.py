@@ -20,10 +20,9 @@ from omegaconf import DictConfig
 from hicms.atomic import write_json
 from hicms.cli import hydra_task
 from hicms.config import apply_runtime
-from hicms.env import structures
 from hicms.env.cms_env import GROUPS, CmsEnv
 from hicms.env.structures import BMS_ACTIONS
-from hicms.evaluate import load_policy, make_eval_env, run_episodes
+from hicms.evaluate import VIEWS, load_policy, make_eval_env, run_episodes
 from hicms.run_config import RunConfig, check_run, writable_file
 
 
@@ -37,19 +36,6 @@ def action_kinds(env: CmsEnv, group: str, name: str) -> list[str]:
     return ["downlink"] + ["ISL"] * (BMS_ACTIONS - 2) + ["hold"]
 
 
-def cs_idl_choice(env: CmsEnv, td) -> torch.Tensor | None:
-    """[B, n_cs] bool: the CS sends over an IDL this slot (None where the structure has no IDL)."""
-    a = env.n_aux
-    if env.structure == "hierarchical":
-        tms = td["cs", "tms_action"]
-        return (tms >= 1) & (tms <= a)
-    if env.structure == "flat":
-        act = td["cs", "action"]
-        own = structures.OWN_DOMAIN_CHOICES
-        return (act >= own) & (act < own + a)
-    return None
-
-
 def diagnose(cfg: Any, run: RunConfig | None = None) -> dict[str, Any]:
     run = run if run is not None else check_run(cfg, "diagnose")
     apply_runtime(cfg)
@@ -59,22 +45,10 @@ def diagnose(cfg: Any, run: RunConfig | None = None) -> dict[str, Any]:
     if env.structure == "hierarchical":
         stages.append(("cs", "tms_action"))
     counts = {key: torch.zeros(len(action_kinds(env, *key)), dtype=torch.long) for key in stages}
-    idl = torch.zeros(2, 2, dtype=torch.long)  # [station in view, took the IDL], CSs with an IDL feasible
-    cs = env.group_index["cs"]
 
     def count(td) -> None:
         for key in stages:
             counts[key] += torch.bincount(td[key].flatten().cpu(), minlength=len(counts[key]))
-        took = cs_idl_choice(env, td)
-        if took is not None:
-            slot = env.state["t"].clamp(max=env.plan.n_slots - 1)
-            feasible = env.tables.feasible[slot][:, cs]  # [B, n_cs, L + 2]
-            in_view = feasible[..., 0]
-            idl_ok = structures.idl_columns(feasible, env.n_aux).any(-1)
-            for view in (0, 1):
-                sel = idl_ok & (in_view == bool(view))
-                idl[view, 0] += int((sel & ~took).sum())
-                idl[view, 1] += int((sel & took).sum())
 
     result = run_episodes(
         env,
@@ -96,13 +70,14 @@ def diagnose(cfg: Any, run: RunConfig | None = None) -> dict[str, Any]:
             else ("flat" if env.structure == "flat" and group == "cs" else "bms")
         )
         shares[f"{group}/{stage}"] = by_kind
-    idl_use = None
-    if env.structure in ("hierarchical", "flat"):
-        idl_use = {
-            view: {"idl_share": int(idl[v, 1]) / max(int(idl[v].sum()), 1), "decisions": int(idl[v].sum())}
-            for v, view in enumerate(("no_station_in_view", "station_in_view"))
-        }
     episodes = result["episodes"]
+    idl_use = None
+    if episodes and episodes[0]["cs_idl_use"] is not None:  # summed over the episodes
+        idl_use = {}
+        for view in VIEWS:
+            decisions = sum(e["cs_idl_use"][view]["decisions"] for e in episodes)
+            idl = sum(e["cs_idl_use"][view]["idl"] for e in episodes)
+            idl_use[view] = {"idl_share": idl / max(decisions, 1), "decisions": decisions}
     return {
         "algorithm": cfg.algorithm.name,
         "scenario": cfg.scenario.name,

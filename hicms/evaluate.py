@@ -19,16 +19,47 @@ from hicms.atomic import write_json
 from hicms.checkpoint import CheckpointError, check_evaluation, load_checkpoint, run_identity
 from hicms.cli import hydra_task
 from hicms.config import apply_runtime
+from hicms.env import structures
 from hicms.env.cms_env import CmsEnv, env_from_config
 from hicms.network.contact_plan import ContactPlan
 from hicms.run_config import RunConfig, check_run, writable_file
 from hicms.stats import mean_ci95
 
 EPISODE_FIELDS = ("generated", "completed", "completed_common", "completed_burst", "expired", "dropped")
+# CS decisions with an IDL feasible, by whether a station was in view (the TMS unlearning diagnosis)
+VIEWS = ("no_station_in_view", "station_in_view")
 
 
 def make_eval_env(cfg: Any, run: RunConfig, plan: ContactPlan | None = None) -> CmsEnv:
     return env_from_config(cfg, plan=plan, batch_size=run.eval.episodes, seed=run.eval.seed)
+
+
+def cs_idl_choice(env: CmsEnv, td) -> torch.Tensor | None:
+    """[B, n_cs] bool: the CS sends over an IDL this slot (None where the structure has no IDL)."""
+    a = env.n_aux
+    if env.structure == "hierarchical":
+        tms = td["cs", "tms_action"]
+        return (tms >= 1) & (tms <= a)
+    if env.structure == "flat":
+        act = td["cs", "action"]
+        own = structures.OWN_DOMAIN_CHOICES
+        return (act >= own) & (act < own + a)
+    return None
+
+
+def count_idl_use(env: CmsEnv, td, counts: torch.Tensor) -> None:
+    """Add this slot's CS decisions to ``counts`` [B, 2 views, 2]: per episode, per ``VIEWS`` entry, the
+    decisions with an IDL feasible and those of them that took one."""
+    took = cs_idl_choice(env, td)
+    if took is None:
+        return
+    slot = env.state["t"].clamp(max=env.plan.n_slots - 1)
+    feasible = env.tables.feasible[slot][:, env.group_index["cs"]]  # [B, n_cs, L + 2]
+    idl_ok = structures.idl_columns(feasible, env.n_aux).any(-1)
+    for v, in_view in enumerate((False, True)):
+        chosen = idl_ok & (feasible[..., 0] == in_view)
+        counts[:, v, 0] += chosen.sum(1).cpu()
+        counts[:, v, 1] += (chosen & took).sum(1).cpu()
 
 
 def run_episodes(
@@ -36,18 +67,23 @@ def run_episodes(
 ) -> dict[str, Any]:
     """One episode per batch entry; per-episode results and their means and 95 % intervals.
     ``on_decision(td)``, if given, sees every slot's decisions before the env applies them (hicms.diagnose);
-    ``seed``, if given, seeds torch's generator first, so that sampled actions repeat run to run."""
+    ``seed``, if given, seeds torch's generator first, so that sampled actions repeat run to run. Each
+    episode also records its CSs' IDL use (``cs_idl_use``: per ``VIEWS`` entry the decisions with an IDL
+    feasible, those that took one and their share; None where the structure has no IDL)."""
     if seed is not None:
         torch.manual_seed(seed)
     exploration = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
+    idl = torch.zeros(env.batch_size[0], len(VIEWS), 2, dtype=torch.long)
     with torch.no_grad(), set_exploration_type(exploration):
         td = env.reset()
         seeds = env.episode_seeds
         for _ in range(env.plan.n_slots):
             td = policy(td)
+            count_idl_use(env, td, idl)
             if on_decision is not None:
                 on_decision(td)
             td = env.step(td)["next"]
+    has_idl = env.structure in ("hierarchical", "flat")
     metrics = td["metrics"]
     names = env.plan.domain_names
     episodes = []
@@ -65,6 +101,18 @@ def run_episodes(
             }
             for k, name in enumerate(names)
         }
+        row["cs_idl_use"] = (
+            {
+                view: {
+                    "decisions": int(idl[b, v, 0]),
+                    "idl": int(idl[b, v, 1]),
+                    "idl_share": int(idl[b, v, 1]) / max(int(idl[b, v, 0]), 1),
+                }
+                for v, view in enumerate(VIEWS)
+            }
+            if has_idl
+            else None
+        )
         episodes.append(row)
     summary = {"mean": {}, "ci95": {}}
     for field in EPISODE_FIELDS + ("stored_end", "mcr"):

@@ -44,3 +44,34 @@ def test_a_standalone_evaluation_repeats_its_sampled_actions():
     first, second = evaluate(cfg), evaluate(cfg)
     assert first["episodes"] == second["episodes"]
     assert diagnose(cfg)["action_shares"] == diagnose(cfg)["action_shares"]
+
+
+def test_every_evaluation_episode_counts_its_cs_idl_decisions():
+    """The decisions with an IDL feasible are fixed by the plan (the same in every episode): per slot, the CSs
+    with an IDL partner in reach, split by whether a station is in view; BTS takes some of them."""
+    from hicms.env import structures
+    from hicms.evaluate import evaluate, make_eval_env
+    from hicms.run_config import check_run
+
+    cfg = compose([*SHORT, "algorithm=bts"])
+    env = make_eval_env(cfg, check_run(cfg, "evaluate"))
+    feasible = env.tables.feasible[:, env.group_index["cs"]]  # [T, n_cs, L + 2]
+    idl_ok = structures.idl_columns(feasible, env.n_aux).any(-1)
+    expected = {
+        "no_station_in_view": int((idl_ok & ~feasible[..., 0]).sum()),
+        "station_in_view": int((idl_ok & feasible[..., 0]).sum()),
+    }
+    assert all(n > 0 for n in expected.values())
+    episodes = evaluate(cfg)["episodes"]
+    for episode in episodes:
+        for view, n in expected.items():
+            use = episode["cs_idl_use"][view]
+            assert use["decisions"] == n
+            assert 0 < use["idl"] < n
+            assert use["idl_share"] == use["idl"] / n
+    # diagnose sums the same counts over the episodes
+    total = diagnose(cfg)["cs_idl_use_when_feasible"]["no_station_in_view"]
+    assert total["decisions"] == len(episodes) * expected["no_station_in_view"]
+    idl = sum(e["cs_idl_use"]["no_station_in_view"]["idl"] for e in episodes)
+    assert total["idl_share"] == idl / total["decisions"]
+    assert evaluate(compose([*SHORT, "algorithm=ncms"]))["episodes"][0]["cs_idl_use"] is None
