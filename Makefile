@@ -44,13 +44,14 @@ export: $(STAMP)
 	$(PY) -m hicms.export $(ARGS)
 
 # The paper's evaluation: one Hydra multirun sweep per figure and table (conf/experiment/), then the report.
-# LAUNCHER picks how sweep points run, e.g. LAUNCHER="hydra/launcher=joblib hydra.launcher.n_jobs=2"
-# (docs/experiments.md: joblib, Ray, submitit for Slurm)
+# LAUNCHER picks how sweep points run: by default JOBS joblib workers, one per core (each job trains on one
+# torch thread); LAUNCHER= runs them one by one, and docs/experiments.md shows Ray and submitit for Slurm
 EXPERIMENTS := convergence sgl_rate battery burst_rate burst_survival cm_count scalability
-LAUNCHER ?=
+JOBS ?= $(shell nproc 2>/dev/null || echo 1)
+LAUNCHER ?= hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)
 REPRODUCE_DIR ?= outputs/reproduce
 QUICK_DIR ?= outputs/reproduce-quick
-QUICK_LAUNCHER ?= hydra/launcher=joblib hydra.launcher.n_jobs=2
+QUICK_LAUNCHER ?= $(LAUNCHER)
 # reduced budget: 8 training episodes, 2 evaluation episodes per seed, 3 seeds, 3 x values per figure (low,
 # paper default, high), every K and mode of the table; measured in docs/experiments.md
 QUICK := train.episodes=8 eval.episodes=2 seed=0,1,2

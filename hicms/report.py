@@ -69,6 +69,8 @@ LAST_EPISODES = 50
 UNLEARNING_TOLERANCE = 0.015
 # the series every ratio table divides by the others: the paper claims HICMS over each baseline
 HICMS_SERIES = "hicms"
+# conf/config.yaml's algorithm, which a job without an algorithm override runs
+DEFAULT_ALGORITHM = "hicms"
 # Mode 1 before Mode 2 wherever modes are listed
 _MODE_ORDER = {"common": 0, "burst": 1}
 # overrides that cannot change a job's result: checkpoint cadence and hicms.experiment.NOT_IDENTITY's keys
@@ -1225,6 +1227,16 @@ def _job_of(overrides: list[str] | tuple[str, ...]) -> frozenset[str]:
     return frozenset(o for o in overrides if not _NOT_JOB.match(override_key(o)))
 
 
+def _job_label(job: tuple[str, ...]) -> str:
+    """A job's algorithm as its overrides name it; else its variant (which sets the algorithm where it is not
+    the default); else the default algorithm."""
+    for key in ("algorithm", "variant"):
+        value = override_value(job, key)
+        if value is not None:
+            return value if key == "algorithm" else f"+variant={value}"
+    return DEFAULT_ALGORITHM
+
+
 def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) -> str:
     """A markdown table of what a sweep with ``train.reuse_from=RUNS_DIR`` would still run, per experiment and
     algorithm: what is left of ``make reproduce`` against an archive."""
@@ -1232,14 +1244,14 @@ def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) 
     lines = [
         f"Jobs without a finished result under {runs_dir} (overrides: {' '.join(overrides) or 'none'}):",
         "",
-        "| experiment | jobs | finished | to run | to run, by algorithm |",
+        "| experiment | jobs | finished | to run | to run, by algorithm or variant |",
         "|---|---|---|---|---|",
     ]
     total = left = 0
     for name, (count, missing) in pending_jobs(root, names, overrides).items():
         algorithms: dict[str, int] = defaultdict(int)
         for job in missing:
-            algorithms[next((o.split("=", 1)[1] for o in job if o.startswith("algorithm=")), "?")] += 1
+            algorithms[_job_label(job)] += 1
         by_algorithm = ", ".join(f"{a} {n}" for a, n in sorted(algorithms.items()))
         lines.append(f"| {name} | {count} | {count - len(missing)} | {len(missing)} | {by_algorithm} |")
         total, left = total + count, left + len(missing)

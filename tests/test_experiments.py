@@ -291,7 +291,7 @@ def test_ablation_variants_set_what_they_name(tmp_path):
         and sweeps["mode"] == ["common", "burst"]
         and sweeps["seed"] == ["0", "1", "2"]
     )
-    assert len(jobs) == 12 * 2 * 3
+    assert len(jobs) == 13 * 2 * 3
     keys = ("algorithm.name", "env.relay_credit", "env.tms_aux_when", "algorithm.advantage")
     keys += ("algorithm.normalize_advantage", "train.envs")
     today = ("hicms", "unconditional", "always", "td0", False, 4)
@@ -304,6 +304,7 @@ def test_ablation_variants_set_what_they_name(tmp_path):
         "normalized": ("hicms", "unconditional", "always", "td0", True, 4),
         "paper_cadence": (*today[:5], 1),
         "combined": ("hicms", "store_forward", "no_station", "gae", True, 1),
+        "store_forward_no_station": ("hicms", "store_forward", "no_station", *today[3:]),
         "icms_today": ("icms", *today[1:]),
         "idms_today": ("idms", *today[1:]),
         "icms_credit_store_forward": ("icms", "store_forward", *today[2:]),
@@ -407,6 +408,11 @@ def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_pat
     assert "| sgl_rate | 6 | 1 | 5 | ncms 5 |" in capsys.readouterr().out
     assert report_main([str(tmp_path / "archive"), "--pending", "sgl_rates"]) == 2
     assert "experiment='sgl_rates'" in capsys.readouterr().err
+    # jobs without an algorithm override are labelled by their variant, else by the default algorithm
+    assert report_main([str(tmp_path / "archive"), "--pending", "ablation_k3", "--override=mode=common"]) == 0
+    table = capsys.readouterr().out
+    assert "+variant=icms_today 3, +variant=idms_credit_store_forward 3," in table
+    assert "| ablation_k3 | 39 | 0 | 39 |" in table
 
 
 def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):
