@@ -623,9 +623,7 @@ def fake_job(
         "status": status,
     }
     if status == "ok":
-        result.update(
-            episodes=episodes, history=[{"episode": i, "mcr": m} for i, m in enumerate(history)]
-        )
+        result.update(episodes=episodes, history=[{"episode": i, "mcr": m} for i, m in enumerate(history)])
     else:
         result.update(error="RuntimeError: boom")
     (folder / "result.json").write_text(json.dumps(result))
