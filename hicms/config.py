@@ -10,6 +10,7 @@ import dataclasses
 import math
 import types
 import typing
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -552,15 +553,39 @@ def apply_runtime(cfg: Any) -> None:
         torch.set_num_threads(threads)
 
 
-def compose(overrides: list[str] | None = None, config_name: str = "config") -> DictConfig:
-    """Compose the project configuration outside a Hydra app (tests, notebooks)."""
-    from hydra import compose as hydra_compose
+@contextmanager
+def hydra_context():
+    """Hydra initialised on the project's ``conf/`` outside a Hydra app, for ``hydra.compose``; yields its
+    config loader. Hydra's global state is cleared before and after, so a process may enter it again (tests,
+    a sweep's report, a notebook)."""
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
     GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            yield GlobalHydra.instance().config_loader()
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def compose(overrides: list[str] | None = None, config_name: str = "config") -> DictConfig:
+    """Compose the project configuration outside a Hydra app (tests, notebooks)."""
+    from hydra import compose as hydra_compose
+
+    with hydra_context():
         return hydra_compose(config_name=config_name, overrides=list(overrides or []))
+
+
+def expand_sweep(arguments: list[str]) -> list[list[str]]:
+    """The jobs, each as its overrides in launch order, that Hydra's basic sweeper makes of ``arguments``
+    (sweep params followed by the command line; a glob() over a config group lists the group's options)."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    with hydra_context() as loader:
+        parsed = OverridesParser.create(config_loader=loader).parse_overrides(list(arguments))
+    return BasicSweeper.split_arguments(parsed, None)[0]
 
 
 PRIORITY_ATTRIBUTES = ("delay_tolerance", "arrival_rate", "data_volume")

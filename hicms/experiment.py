@@ -28,7 +28,7 @@ from omegaconf import DictConfig, OmegaConf
 from hicms.algorithms import LEARNED
 from hicms.atomic import write_json
 from hicms.cli import hydra_task
-from hicms.config import CONF_DIR, build, integer_key, require, to_container
+from hicms.config import CONF_DIR, build, expand_sweep, hydra_context, integer_key, require, to_container
 from hicms.evaluate import EPISODE_FIELDS, evaluate
 from hicms.run_config import check_run
 from hicms.train import train
@@ -274,23 +274,14 @@ def sweep_jobs(name: str, overrides: list[str] | tuple[str, ...] = ()) -> list[l
     in launch order: Hydra's basic sweeper expands the experiment's ``hydra.sweeper.params`` followed by the
     command line, whose value for a swept key replaces the experiment's."""
     from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.override_parser.overrides_parser import OverridesParser
 
     require(name in experiment_names(), "experiment", name, f"known: {', '.join(experiment_names())}")
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    with hydra_context():
         hydra_cfg = hydra_compose(
             config_name="config", overrides=[f"+experiment={name}"], return_hydra_config=True
         ).hydra
         params = [f"{key}={value}" for key, value in hydra_cfg.sweeper.params.items()]
-        # with the config loader, glob() sweeps over a config group can list the group's options
-        parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
-        parsed = parser.parse_overrides([*params, f"+experiment={name}", *overrides])
-    GlobalHydra.instance().clear()
-    return BasicSweeper.split_arguments(parsed, None)[0]
+    return expand_sweep([*params, f"+experiment={name}", *overrides])
 
 
 def pending_jobs(
@@ -299,14 +290,11 @@ def pending_jobs(
     """For each experiment, its number of jobs and those of them without a finished result of their identity
     under ``archive``: what a sweep with ``train.reuse_from=ARCHIVE`` would still run."""
     from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
 
     index = _archive_index(Path(archive).resolve())
     plans = {name: sweep_jobs(name, overrides) for name in names}
-    GlobalHydra.instance().clear()
     out = {}
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    with hydra_context():
         for name, jobs in plans.items():
             missing = [
                 job

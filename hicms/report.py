@@ -38,7 +38,7 @@ from omegaconf import OmegaConf
 
 from hicms.algorithms import ALGORITHMS
 from hicms.cli import report_errors
-from hicms.config import CONF_DIR, ConfigError
+from hicms.config import ConfigError, expand_sweep
 from hicms.evaluate import EPISODE_FIELDS
 from hicms.experiment import (
     EPISODE_X,
@@ -273,27 +273,15 @@ def planned_jobs(multirun: dict[str, Any]) -> list[tuple[str, ...]]:
     basic sweeper).
 
     An empty list when the sweep cannot be expanded here (another sweeper, or a config group gone)."""
-    from hydra import initialize_config_dir
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
     try:
         hydra = multirun["hydra"]
         if not str(hydra["sweeper"].get("_target_", "")).endswith("BasicSweeper"):
             return []
         params = hydra["sweeper"].get("params") or {}
         task = [str(o) for o in hydra["overrides"].get("task") or []]
-        arguments = [f"{k}={v}" for k, v in params.items()] + task
-        GlobalHydra.instance().clear()
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
-            batches = BasicSweeper.split_arguments(parser.parse_overrides(arguments), None)
-        return [tuple(job) for job in batches[0]]
+        return [tuple(job) for job in expand_sweep([f"{k}={v}" for k, v in params.items()] + task)]
     except Exception:  # the jobs found on disk still define the sweep
         return []
-    finally:
-        GlobalHydra.instance().clear()
 
 
 def find_files(root: Path, *names: str) -> dict[str, list[Path]]:

@@ -14,7 +14,7 @@ from tiny_scenarios import one_intra_op_thread  # noqa: F401 (autouse fixture)
 from hicms.algorithms import build_agent
 from hicms.algorithms.a2c import (
     A2CConfig,
-    HierarchicalA2C,
+    MultiStageA2C,
     StageLearner,
     advantage_estimator,
     owed_credit,
@@ -173,7 +173,7 @@ def test_store_forward_credit_reaches_the_decision_once_every_later_downlink_is_
     agent = build_agent(cfg, env)
     with torch.no_grad():
         episode = env.rollout(24, agent.policy, break_when_any_done=False)
-    learner: HierarchicalA2C = agent.learner
+    learner: MultiStageA2C = agent.learner
     stepped = []
     learner._step = lambda window: stepped.append(window) or {}
     for i in range(4):
@@ -196,7 +196,7 @@ def test_store_forward_credit_reaches_the_decision_once_every_later_downlink_is_
 
 def test_without_deferred_credit_every_batch_is_stepped_on_at_once(small_plan):
     env = make_env(SMALL, plan=small_plan)
-    learner = HierarchicalA2C(env.stages(), A2CConfig())
+    learner = MultiStageA2C(env.stages(), A2CConfig())
     with torch.no_grad():
         batch = env.rollout(6, learner.policy, break_when_any_done=False)
     logs = learner.update(batch)

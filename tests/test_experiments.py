@@ -17,14 +17,12 @@ from pathlib import Path
 import pytest
 import yaml
 from hydra import compose as hydra_compose
-from hydra import initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 from scipy import stats
 
 from hicms import experiment
-from hicms.config import CONF_DIR, ConfigError, compose, env_setup, plan_config
+from hicms.config import ConfigError, compose, env_setup, hydra_context, plan_config
 from hicms.experiment import experiment_config, experiment_names, job_identity, run_point
 from hicms.missions import mission_classes
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
@@ -61,16 +59,14 @@ POINTS = {
 
 def sweep_config(name: str):
     """The experiment composed with its hydra node (hicms.config.compose leaves hydra out)."""
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    with hydra_context() as loader:
         cfg = hydra_compose(config_name="config", overrides=[f"+experiment={name}"], return_hydra_config=True)
-        parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
+        parser = OverridesParser.create(config_loader=loader)
         params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()]
         sweeps = {
             o.get_key_element(): list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.value()]
             for o in parser.parse_overrides(params)
         }
-    GlobalHydra.instance().clear()
     return cfg, experiment.sweep_jobs(name), sweeps
 
 

@@ -215,3 +215,21 @@ def test_checkpoint_from_another_scenario_or_corrupted_is_refused(tmp_path, smal
 def test_learned_evaluation_needs_a_checkpoint(small_plan):
     with pytest.raises(ConfigError, match="checkpoint=PATH"):
         evaluate(compose(SMALL), plan=small_plan)
+
+
+def test_a2c_config_defaults_are_the_shipped_learner_file():
+    """A2CConfig's field defaults (for code and tests that build one directly) are conf/learner/a2c.yaml's
+    values, which every learned algorithm's file takes."""
+    import dataclasses
+
+    from omegaconf import OmegaConf
+
+    from hicms.algorithms.a2c import A2CConfig
+    from hicms.config import CONF_DIR
+
+    shipped = OmegaConf.to_container(OmegaConf.load(CONF_DIR / "learner" / "a2c.yaml"))
+    defaults = dataclasses.asdict(A2CConfig())
+    assert shipped == defaults
+    for algorithm in ("hicms", "idms", "icms"):
+        composed = OmegaConf.to_container(compose([f"algorithm={algorithm}"]).algorithm)
+        assert {k: composed[k] for k in defaults} == defaults

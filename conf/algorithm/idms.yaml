@@ -1,35 +1,10 @@
 # IDMS: BMS-only multi-agent A2C without IDLs: every domain schedules on its own
+defaults:
+  # the shared A2C hyperparameters (paper values unless noted there)
+  - /learner/a2c@_here_
+  - _self_
 name: idms
 # learned (A2C) or rule (no training)
 kind: learned
 # the env's action structure: hierarchical, independent (no IDLs), direct (downlink or hold), flat (one level)
 action_structure: independent
-# discount factor gamma (paper)
-gamma: 0.99
-# actor and critic learning rates alpha (paper: 2.5e-4 and 1e-4)
-actor_lr: 2.5e-4
-critic_lr: 1.0e-4
-# slots per update |M| (paper: 72)
-minibatch_slots: 72
-# training episodes (paper: 500)
-episodes: 500
-# RMSprop smoothing and epsilon
-rmsprop_alpha: 0.99
-rmsprop_eps: 1.0e-5
-# Polyak rate of the target critics after each update (1.0 = hard copy)
-target_tau: 0.05
-# the advantage W: td0 (the paper: the TD error on the target critic) or gae (TorchRL's GAE on it)
-advantage: td0
-# GAE's lambda (advantage=gae only; 0 is TD(0))
-gae_lambda: 0.95
-# standardise W over each stage's counted transitions of an update (the paper does not)
-normalize_advantage: false
-# entropy bonus (the paper uses none)
-entropy_coef: 0.0
-# gradient-norm clip per stage network
-max_grad_norm: 10.0
-# width of each of the 4 input branches and of the joint FC layer (the paper does not give them)
-branch_width: 32
-hidden_width: 64
-# one parameter set per agent (false, the paper) or one per group (true)
-share_params: false

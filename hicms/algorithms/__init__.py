@@ -99,9 +99,9 @@ def build_agent(cfg: Any, env) -> Agent:
     """The policy of ``cfg.algorithm`` for ``env`` (untrained for learned algorithms)."""
     name = check_algorithm(cfg)
     if name in LEARNED:
-        from hicms.algorithms.a2c import HierarchicalA2C
+        from hicms.algorithms.a2c import MultiStageA2C
 
-        learner = HierarchicalA2C(env.stages(), a2c_config(cfg)).to(env.device)
+        learner = MultiStageA2C(env.stages(), a2c_config(cfg)).to(env.device)
         return Agent(name, learner.policy, learner)
     if name == "cgr":
         from hicms.algorithms.cgr import CgrPolicy

@@ -14,7 +14,7 @@ Beyond the paper (``A2CConfig``): ``advantage=gae`` takes TorchRL's ``GAE`` on t
 lambda-weighted sum of TD errors, R^ = W + V^-(s); ``target_tau=1`` makes V^- the critic itself), and
 ``normalize_advantage`` standardises W over each stage's counted transitions of the update. Under
 ``env.relay_credit=store_forward`` the credit of a downlink reaches the relay decision that earned it
-(``HierarchicalA2C.update``).
+(``MultiStageA2C.update``).
 """
 
 from __future__ import annotations
@@ -193,7 +193,7 @@ def owed_credit(credit: torch.Tensor) -> torch.Tensor:
     return owed
 
 
-class HierarchicalA2C(torch.nn.Module):
+class MultiStageA2C(torch.nn.Module):
     """All stages of one algorithm (HICMS, IDMS or ICMS: the env's action structure decides the stages)."""
 
     def __init__(self, stages: list[Stage], cfg: A2CConfig):
