@@ -19,13 +19,14 @@ def temp_path(path: Path) -> Path:
 
 
 @contextmanager
-def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
-    """Write to a temporary file beside ``path``, flush it to disk and rename it into place once complete."""
+def atomic_open(path: str | Path, mode: str = "w", newline: str | None = None) -> Iterator[IO]:
+    """Write to a temporary file beside ``path``, flush it to disk and rename it into place once complete
+    (``newline`` as for ``open``: ``""`` for the csv module)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = temp_path(path)
     try:
-        with open(tmp, mode) as fh:
+        with open(tmp, mode, newline=newline) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())

@@ -10,39 +10,15 @@ more FC layer (ReLU throughout) and ends in a linear head: logits for a masked s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.modules import MaskedCategorical, ProbabilisticActor
 
+from hicms.env.structures import Stage
+
 FEATURE_TYPES = 4
-
-
-@dataclass(frozen=True)
-class Stage:
-    """One decision stage of one agent group: where its observation, mask, action and reward live."""
-
-    group: str
-    name: str  # "bms" or "tms"
-    n_agents: int
-    n_entities: int
-    n_actions: int
-    observation: tuple[str, str]
-    mask: tuple[str, str]
-    action: tuple[str, str]
-    reward: tuple[str, str]
-    active: tuple[str, str] | None  # a bool entry of ("next", ...) saying whether the action took effect
-    # an entry of ("next", ...) [..., n, L]: relay credit paid to the decision of l = 1..L slots before
-    credit: tuple[str, str] | None = None
-
-    @property
-    def key(self) -> str:
-        return f"{self.group}_{self.name}"
-
-    def entry(self, name: str) -> tuple[str, str]:
-        return (self.group, f"{self.name}_{name}")
 
 
 def batched_orthogonal(shape: tuple[int, ...], gain: float) -> torch.Tensor:

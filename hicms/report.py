@@ -37,6 +37,7 @@ from hydra.errors import HydraException
 from omegaconf import OmegaConf
 
 from hicms.algorithms import ALGORITHMS
+from hicms.atomic import atomic_open, write_text
 from hicms.cli import report_errors
 from hicms.config import ConfigError, expand_sweep
 from hicms.evaluate import EPISODE_FIELDS
@@ -682,7 +683,8 @@ def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) 
     note = f" ({left_out} incomplete {'point' if left_out == 1 else 'points'} not drawn)" if left_out else ""
     fig.suptitle(f"{title}{note}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, dpi=120, format="png")
     plt.close(fig)
     return left_out
 
@@ -1024,7 +1026,7 @@ def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
     if not rows:
         return
     names = list(dict.fromkeys(k for row in rows for k in row))
-    with path.open("w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=names)
         writer.writeheader()
         writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
@@ -1145,7 +1147,7 @@ def make_report(
             "No bound.json under the runs folder: run `python -m hicms.bound` there for the "
             "percentage of the upper bound (docs/experiments.md).\n"
         )
-    (out / "report.md").write_text("\n".join(lines))
+    write_text(out / "report.md", "\n".join(lines))
     return {
         "out": str(out),
         "report": str(out / "report.md"),

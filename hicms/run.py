@@ -15,7 +15,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from hicms.algorithms import RULE_BASED
-from hicms.atomic import write_json, write_text
+from hicms.atomic import atomic_open, write_json, write_text
 from hicms.checkpoint import CheckpointError
 from hicms.cli import hydra_task
 from hicms.config import compose, plan_config
@@ -93,7 +93,8 @@ def plot_training(history: list[dict], path: Path) -> None:
     ax.set_title("HICMS training (MCR per episode)")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, dpi=120, format="png")
     plt.close(fig)
 
 

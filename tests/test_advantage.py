@@ -22,7 +22,8 @@ from hicms.algorithms.a2c import (
 )
 from hicms.config import ConfigError, compose, plan_config
 from hicms.env import make_env
-from hicms.models import Stage, make_policy
+from hicms.env.structures import Stage
+from hicms.models import make_policy
 from hicms.network.contact_plan import build_contact_plan
 from hicms.train import train
 

@@ -30,8 +30,9 @@ from torchrl.objectives.value import GAE, TD0Estimator, ValueEstimatorBase
 
 from hicms.config import ConfigError, require
 from hicms.env.cms_env import REWARD_CLIP
+from hicms.env.structures import Stage
 from hicms.errors import HicmsError
-from hicms.models import Stage, make_actor, make_critic, make_policy
+from hicms.models import make_actor, make_critic, make_policy
 
 ADVANTAGES = ("td0", "gae")
 

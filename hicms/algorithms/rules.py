@@ -7,7 +7,7 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
-from hicms.models import Stage
+from hicms.env.structures import Stage
 
 
 class MaskedRulePolicy(TensorDictModuleBase):

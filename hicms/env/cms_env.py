@@ -516,10 +516,8 @@ class CmsEnv(EnvBase):
         )
         return TensorDict(values, batch_size=[self.batch_size[0]], device=self.device)
 
-    def stages(self) -> list:
+    def stages(self) -> list[structures.Stage]:
         """Decision stages in decision order: the CSs' TMS (hierarchical only), then each group's BMS."""
-        from hicms.models import Stage
-
         out = []
         sizes = self._action_sizes()
         for g in GROUPS:
@@ -528,7 +526,7 @@ class CmsEnv(EnvBase):
             credit = (g, "deferred_credit") if self._deferred_credit else None
             if g == "cs" and self.structure == "hierarchical":
                 out.append(
-                    Stage(
+                    structures.Stage(
                         g,
                         "tms",
                         n,
@@ -544,7 +542,7 @@ class CmsEnv(EnvBase):
                 )
             active = (g, "bms_active") if (g == "cs" and self.structure == "hierarchical") else None
             out.append(
-                Stage(
+                structures.Stage(
                     g,
                     "bms",
                     n,

@@ -2,10 +2,13 @@
 
 Per satellite the step takes one flat choice c: 0 downlink ("self"), 1..4 ISL relays, 5..4+A IDL partners,
 L+1 = 5+A hold. A BMS action set is {downlink, 4 ISLs, hold}; the TMS set is {own domain, each auxiliary domain,
-hold}. Hold is feasible only when nothing else is, so no mask row is all False.
+hold}. Hold is feasible only when nothing else is, so no mask row is all False. ``Stage`` is the contract
+between the env and its policies: where each decision stage's observation, mask, action and reward live.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import torch
 
@@ -59,3 +62,28 @@ def tms_to_choice(tms: torch.Tensor, bms_choice: torch.Tensor, n_aux: int, n_rel
     hold."""
     idl = OWN_DOMAIN_CHOICES - 1 + tms
     return torch.where(tms == 0, bms_choice, torch.where(tms <= n_aux, idl, n_relays + 1))
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One decision stage of one agent group: where its observation, mask, action and reward live."""
+
+    group: str
+    name: str  # "bms" or "tms"
+    n_agents: int
+    n_entities: int
+    n_actions: int
+    observation: tuple[str, str]
+    mask: tuple[str, str]
+    action: tuple[str, str]
+    reward: tuple[str, str]
+    active: tuple[str, str] | None  # a bool entry of ("next", ...) saying whether the action took effect
+    # an entry of ("next", ...) [..., n, L]: relay credit paid to the decision of l = 1..L slots before
+    credit: tuple[str, str] | None = None
+
+    @property
+    def key(self) -> str:
+        return f"{self.group}_{self.name}"
+
+    def entry(self, name: str) -> tuple[str, str]:
+        return (self.group, f"{self.name}_{name}")
