@@ -5,6 +5,10 @@
 # the paper's update cadence), all of them combined, the two that end the unlearning together, and ICMS and
 # IDMS today and under the paper's relay credit (reading b). Training curves are the x axis, so the report draws every variant's MCR per episode
 # and tabulates its last 10 % of training and its evaluation.
+defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
+  - _self_
 experiment:
   name: ablation_k3
   title: "Ablation at K = 3: training MCR per episode"
@@ -13,16 +17,7 @@ experiment:
   metrics: [completed, completed_common, completed_burst, mcr]
   # one panel per mode
   panel: mode.name
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       scenario: k3

@@ -1,5 +1,9 @@
 # @package _global_
 # Fig. "The total number of completed missions and MCR versus E_max" (HICMS, IDMS, NCMS; common missions).
+defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
+  - _self_
 experiment:
   name: battery
   title: "Completed missions and MCR vs E_max"
@@ -7,16 +11,7 @@ experiment:
   x: resources.ncs_battery_kj
   x_label: "E_max of NCSs [kJ] (CSs: 2x)"
   metrics: [completed, mcr]
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       algorithm: hicms,idms,ncms

@@ -3,7 +3,10 @@
 # twice, for HICMS, IDMS, NCMS (gain of cross-domain scheduling) and for HICMS, ICMS, BTS (cross-domain
 # algorithms).
 defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
   - override /mode: burst
+  - _self_
 experiment:
   name: burst_rate
   title: "Completed common and burst missions vs burst CM arrival rate"
@@ -19,16 +22,7 @@ mode:
     # burst CMs come on top of the common CMs (70 % of Mode 1's, as in Mode 2), so the total grows with the
     # rate as the paper's totals do, and the sweep meets the Mode 2 default at 0.222 (docs/model.md)
     rate_on_top: true
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       algorithm: hicms,idms,ncms,icms,bts

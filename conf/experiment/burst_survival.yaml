@@ -2,7 +2,10 @@
 # Figs. "The number of completed missions versus the survival time slot of burst CMs" (HICMS, IDMS, NCMS and
 # HICMS, ICMS, BTS), Mode 2 at its default burst share.
 defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
   - override /mode: burst
+  - _self_
 experiment:
   name: burst_survival
   title: "Completed common and burst missions vs burst CM survival"
@@ -13,16 +16,7 @@ experiment:
   plots:
     cms_gain: [hicms, idms, ncms]
     cross_domain: [hicms, icms, bts]
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       algorithm: hicms,idms,ncms,icms,bts

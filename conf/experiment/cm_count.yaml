@@ -1,22 +1,17 @@
 # @package _global_
 # Fig. "The total number of completed missions and the proportion of CMs offloaded in D2 under different the
 # number of CMs" (HICMS, ICMS, BTS; common missions).
+defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
+  - _self_
 experiment:
   name: cm_count
   title: "Completed missions and the CM share of D2's offloads vs number of CMs"
   x: scenario.domains.D1.missions.common_total
   x_label: CMs per cycle (D1)
   metrics: [completed, per_domain.D2.cm_share_of_delivered]
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       algorithm: hicms,icms,bts

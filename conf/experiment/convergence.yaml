@@ -2,6 +2,10 @@
 # Fig. "Convergence performance of the HICMS and existing algorithms": MCR per training episode with common
 # missions only (Mode 1) and with burst missions (Mode 2). Rule-based algorithms do not learn, so the learned
 # ones are swept: HICMS and the existing learned schedulers IDMS and ICMS.
+defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
+  - _self_
 experiment:
   name: convergence
   title: "Convergence: MCR per training episode"
@@ -10,16 +14,7 @@ experiment:
   metrics: [mcr]
   # one panel per mode
   panel: mode.name
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       algorithm: hicms,idms,icms

@@ -2,6 +2,10 @@
 # Table "Different algorithms' performance under different the number of domains": total completed missions
 # for K = 2..6 domains, Mode 1 and Mode 2 (with the common/burst split), every algorithm; the report sets it
 # beside the paper's numbers (hicms/paper_results.py).
+defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
+  - _self_
 experiment:
   name: scalability
   title: "Completed missions vs number of domains K"
@@ -10,16 +14,7 @@ experiment:
   metrics: [completed, completed_common, completed_burst, mcr]
   # one panel per mode
   panel: mode.name
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       scenario: k2,k3,k4,k5,k6

@@ -1,22 +1,17 @@
 # @package _global_
 # Fig. "The total number of completed missions and MCR versus SGL transmission rate" (HICMS, IDMS, NCMS;
 # common missions).
+defaults:
+  # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
+  - /experiment_base/sweep
+  - _self_
 experiment:
   name: sgl_rate
   title: "Completed missions and MCR vs SGL rate"
   x: sgl.fixed_rate_mbps
   x_label: SGL rate [Mbps]
   metrics: [completed, mcr]
-train:
-  # a sweep's log should not fill with progress bars
-  progress: false
-logger:
-  # wandb: the sweep's runs share one group, so the comparison is one dashboard (other loggers ignore it)
-  group: ${experiment.name}
 hydra:
-  mode: MULTIRUN
-  sweep:
-    dir: outputs/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
       algorithm: hicms,idms,ncms
