@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 import torch
 
-from hicms.env import dynamics
-from hicms.env.dynamics import UNITS, Cost, at_entries, in_order_within, queues_within, sort_order
+from hicms.env import admission
+from hicms.env.admission import UNITS, Cost, at_entries, in_order_within, queues_within, sort_order
 
 
 @pytest.mark.parametrize("size", [0, 1, 2, 7, 1000])
@@ -158,13 +158,13 @@ def test_queues_within_matches_the_entry_by_entry_reference(seed, row_sort_share
     and the general admission (share 2; and keys too wide for the 63-bit packing). With 5 satellites
     (holders up to 5: 3 bits) and 40 columns (6 bits), a 2^54 key bound packs into exactly 63 bits; 2^55
     does not."""
-    monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", row_sort_share)
+    monkeypatch.setattr(admission, "ROW_SORT_SHARE", row_sort_share)
     if row_sort_share == 0.0 and key_bits != 55:  # the queue path must run: the general admission may not
 
         def general_admission(*args, **kwargs):
             raise AssertionError("queues_within fell back to in_order_within")
 
-        monkeypatch.setattr(dynamics, "in_order_within", general_admission)
+        monkeypatch.setattr(admission, "in_order_within", general_admission)
     gen = torch.Generator().manual_seed(200 + seed)
     batch, width, n_sats = 3, 40, 5
     volume = torch.randint(1, 4, (batch, width), generator=gen).double() * 0.5
@@ -208,7 +208,7 @@ def test_both_sender_paths_agree_bit_for_bit(seed, monkeypatch):
     cost = Cost(volume, units=(volume * UNITS).round().long())
     results = []
     for share in (0.0, 2.0):
-        monkeypatch.setattr(dynamics, "ROW_SORT_SHARE", share)
+        monkeypatch.setattr(admission, "ROW_SORT_SHARE", share)
         results.append(queues_within(holder, key, cost, limit, active, counts, totals, n_sats, width))
     (sent_rows, sum_rows), (sent_general, sum_general) = results
     assert torch.equal(sent_rows, sent_general)
