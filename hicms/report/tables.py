@@ -117,6 +117,7 @@ def learning_table(cells: list[Cell]) -> tuple[str, list[dict[str, Any]]]:
     if not learned:
         return "", []
     has_panel = any(c.panel is not None for c in learned)
+    has_x = any(c.x is not None for c in learned)  # a training-curve experiment has none
     order = {p: i for i, p in enumerate(cell_places(learned))}
     series = {s: i for i, s in enumerate(series_order(learned))}
     body, rows = [], []
@@ -126,7 +127,7 @@ def learning_table(cells: list[Cell]) -> tuple[str, list[dict[str, Any]]]:
         drops = [peak - last for peak, last in per_seed.values()]
         peak, last = cell_stat(cell, "train_peak"), cell_stat(cell, "train_last50")
         unlearning = sum(d > UNLEARNING_TOLERANCE for d in drops)
-        place = ([str(cell.panel)] if has_panel else []) + [str(cell.x)]
+        place = ([str(cell.panel)] if has_panel else []) + ([str(cell.x)] if has_x else [])
         body.append(
             [*place, cell.series, peak.text(), last.text(), f"{max(drops):.4f}", f"{unlearning}/{len(drops)}"]
         )
@@ -147,14 +148,17 @@ def learning_table(cells: list[Cell]) -> tuple[str, list[dict[str, Any]]]:
                     "unlearning_seeds": unlearning,
                 }
             )
-    head = (["panel"] if has_panel else []) + [
-        "x",
-        "series",
-        f"peak of {ROLLING_EPISODES}-episode mean",
-        f"last {LAST_EPISODES} episodes",
-        "largest seed drop",
-        f"seeds dropping > {UNLEARNING_TOLERANCE}",
-    ]
+    head = (
+        (["panel"] if has_panel else [])
+        + (["x"] if has_x else [])
+        + [
+            "series",
+            f"peak of {ROLLING_EPISODES}-episode mean",
+            f"last {LAST_EPISODES} episodes",
+            "largest seed drop",
+            f"seeds dropping > {UNLEARNING_TOLERANCE}",
+        ]
+    )
     text = (
         f"**Unlearning: training MCR, peak of the {ROLLING_EPISODES}-episode rolling mean against the mean "
         f"of the last {LAST_EPISODES} episodes** (mean ± 95 % CI over seeds; a seed's drop is its own peak "
