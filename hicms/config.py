@@ -18,6 +18,7 @@ from typing import Any
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from hicms.errors import HicmsError
+from hicms.physics.links import LinkBudget, SglChannel
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 DATA_DIR = Path(__file__).resolve().parent / "data"
@@ -464,17 +465,9 @@ class GeometryConfig:
         )
 
 
-@dataclass
-class LinkConfig:
-    tx_power_w: float = 20.0
-    frequency_hz: float = 26.0e9
-    tx_gain_dbi: float = 35.0
-    rx_gain_dbi: float = 35.0
-    noise_temperature_k: float = 500.0
-    ebn0_required_db: float = 9.6
-    margin_db: float = 3.0
-    min_rate_mbps: float = 80.0
-    max_rate_mbps: float = 160.0
+@dataclass(frozen=True)
+class LinkConfig(LinkBudget):
+    """``links.*``: the ISL/IDL budget, its fields and defaults those of ``hicms.physics.links.LinkBudget``."""
 
     def validate(self, path: str) -> None:
         for name in ("tx_power_w", "frequency_hz", "noise_temperature_k"):
@@ -494,17 +487,10 @@ class LinkConfig:
         )
 
 
-@dataclass
-class SglConfig:
-    model: str = "fixed"  # fixed | shannon
-    fixed_rate_mbps: float = 60.0
-    tx_power_w: float = 20.0
-    frequency_hz: float = 8.2e9
-    bandwidth_hz: float = 20.0e6
-    tx_gain_dbi: float = 6.0
-    rx_gain_dbi: float = 45.0
-    propagation_loss_db: float = 3.0
-    noise_temperature_k: float = 300.0
+@dataclass(frozen=True)
+class SglConfig(SglChannel):
+    """``sgl.*``: the SGL rate model, its fields and defaults those of ``hicms.physics.links.SglChannel``
+    (``model``: fixed | shannon)."""
 
     def validate(self, path: str) -> None:
         require(

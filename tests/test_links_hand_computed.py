@@ -99,3 +99,16 @@ def test_sgl_channel_fixed_and_shannon():
     snr = 20.0 * 10.0 ** ((6.0 + 45.0 - 3.0) / 10.0) / (1.380649e-23 * 300.0 * 20.0e6 * fspl)
     expected = 20.0e6 * math.log2(1.0 + snr) / 1e6
     assert float(SglChannel(model="shannon").rate_mbps(km(2000.0))) == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_shipped_link_and_sgl_settings_are_the_physics_defaults():
+    """conf/config.yaml's links and sgl sections (what every run composes) are the defaults of the physics
+    dataclasses, which the config's typed sections are."""
+    import dataclasses
+
+    from hicms.config import compose, plan_config
+
+    plan = plan_config(compose([]))
+    assert isinstance(plan.links, LinkBudget) and isinstance(plan.sgl, SglChannel)
+    assert dataclasses.asdict(plan.links) == dataclasses.asdict(LinkBudget())
+    assert dataclasses.asdict(plan.sgl) == dataclasses.asdict(SglChannel())

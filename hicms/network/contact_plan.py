@@ -19,7 +19,7 @@ from hicms.config import ConfigError, DomainConfig, PlanConfig, StationConfig, r
 from hicms.network.topology import DomainLayout, Topology, build_topology
 from hicms.physics.constants import EARTH_RADIUS_KM
 from hicms.physics.ground import elevation_deg, geodetic_to_ecef_km, local_up
-from hicms.physics.links import LinkBudget, SglChannel, srr_feasible
+from hicms.physics.links import srr_feasible
 from hicms.physics.orbits import ELEMENT_NAMES, TleSet, WalkerPattern, propagate_elements, read_tle_file
 from hicms.physics.sun import shadow_margin_km, sun_direction, sunlit_seconds
 from hicms.physics.time import gmst_rad, julian_date, parse_epoch_utc, rotate_inertial_to_earth_fixed
@@ -244,7 +244,7 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
 
     _require_finite(elev, "the elevation in deg", from_station)
     visible = elev >= cfg.geometry.elevation_mask_deg
-    sgl = SglChannel(**cfg.sgl.__dict__)
+    sgl = cfg.sgl  # an SglChannel
     sgl_rate = torch.where(visible, sgl.rate_mbps(slant), 0.0).to(torch.float32)
     _require_finite(
         sgl_rate,
@@ -258,7 +258,7 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
     clearance = EARTH_RADIUS_KM + cfg.geometry.los_margin_km
     feasible = srr_feasible(r1, r2, clearance)
     link_range = torch.linalg.vector_norm(r1 - r2, dim=-1)
-    budget = LinkBudget(**cfg.links.__dict__)
+    budget = cfg.links  # a LinkBudget
     link_rate = torch.where(feasible, budget.rate_mbps(link_range), 0.0).to(torch.float32)
 
     def on_link(i: list[int]) -> tuple[str, str]:
