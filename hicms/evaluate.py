@@ -57,9 +57,9 @@ def count_idl_use(env: CmsEnv, td, counts: torch.Tensor) -> None:
     feasible = env.tables.feasible[slot][:, env.group_index["cs"]]  # [B, n_cs, L + 2]
     idl_ok = structures.idl_columns(feasible, env.n_aux).any(-1)
     for v, in_view in enumerate((False, True)):
-        chosen = idl_ok & (feasible[..., 0] == in_view)
-        counts[:, v, 0] += chosen.sum(1).cpu()
-        counts[:, v, 1] += (chosen & took).sum(1).cpu()
+        eligible = idl_ok & (feasible[..., 0] == in_view)
+        counts[:, v, 0] += eligible.sum(1).cpu()
+        counts[:, v, 1] += (eligible & took).sum(1).cpu()
 
 
 def run_episodes(
