@@ -15,6 +15,7 @@ from hicms.config import DATA_DIR, ConfigError, compose, env_setup, plan_config
 from hicms.env import make_env
 from hicms.network import contact_plan
 from hicms.network.contact_plan import build_contact_plan
+from hicms.physics.links import LinkBudget
 from hicms.physics.orbits import TleSet, read_tle_file, tle_checksum
 
 GPS = DATA_DIR / "tle" / "gps.tle"
@@ -342,7 +343,7 @@ def test_non_finite_sunlight_and_visibility_are_named(monkeypatch, target, index
 
 
 def test_a_non_finite_link_rate_names_the_link(monkeypatch):
-    monkeypatch.setattr(contact_plan.LinkBudget, "rate_mbps", lambda self, r: r * float("nan"))
+    monkeypatch.setattr(LinkBudget, "rate_mbps", lambda self, r: r * float("nan"))
     message = plan_error(["scenario=k2"])
     assert re.match(
         r"contact plan: the ISL/IDL rate in Mbps is nan at slot 0 on link \d+ between scenario\.domains\.D\d "
