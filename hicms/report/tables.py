@@ -21,6 +21,7 @@ from hicms.report.cells import (
     UNLEARNING_TOLERANCE,
     Cell,
     Experiment,
+    Stat,
     cell_places,
     cell_stat,
     fmt,
@@ -43,6 +44,22 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def stat_row(cell: Cell, metric: str, stat: Stat) -> dict[str, Any]:
+    """One cell's value of one metric as a CSV row."""
+    return {
+        "panel": cell.panel,
+        "x": cell.x,
+        "series": cell.series,
+        "algorithm": cell.algorithm,
+        "metric": metric,
+        "n_seeds": stat.n,
+        "expected_seeds": stat.expected,
+        "status": "ok" if stat.complete else "incomplete",
+        "mean": stat.mean,
+        "ci95": stat.ci95,
+    }
 
 
 def experiment_tables(
@@ -84,21 +101,7 @@ def experiment_tables(
                 stat = cell_stat(cell, metric)
                 line.append(stat.text())
                 means[-1][s] = stat.mean
-                rows.append(
-                    {
-                        "experiment": exp.name,
-                        "panel": cell.panel,
-                        "x": cell.x,
-                        "series": s,
-                        "algorithm": cell.algorithm,
-                        "metric": metric,
-                        "n_seeds": stat.n,
-                        "expected_seeds": stat.expected,
-                        "status": "ok" if stat.complete else "incomplete",
-                        "mean": stat.mean,
-                        "ci95": stat.ci95,
-                    }
-                )
+                rows.append({"experiment": exp.name, **stat_row(cell, metric, stat)})
             body.append(line)
         text.append(f"**{label}** (mean ± 95 % CI over seeds)\n\n" + markdown_table(head, body))
         if metric in exp.metrics and (
@@ -133,20 +136,7 @@ def learning_table(cells: list[Cell]) -> tuple[str, list[dict[str, Any]]]:
         )
         for metric, stat in (("train_peak", peak), ("train_last50", last)):
             rows.append(
-                {
-                    "panel": cell.panel,
-                    "x": cell.x,
-                    "series": cell.series,
-                    "algorithm": cell.algorithm,
-                    "metric": metric,
-                    "n_seeds": stat.n,
-                    "expected_seeds": stat.expected,
-                    "status": "ok" if stat.complete else "incomplete",
-                    "mean": stat.mean,
-                    "ci95": stat.ci95,
-                    "max_drop": max(drops),
-                    "unlearning_seeds": unlearning,
-                }
+                {**stat_row(cell, metric, stat), "max_drop": max(drops), "unlearning_seeds": unlearning}
             )
     head = (
         (["panel"] if has_panel else [])
