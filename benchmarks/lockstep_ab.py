@@ -33,15 +33,21 @@ WARMUP = 5  # slots per episode left out of the timing (1 for the 12-slot mega p
 MEGA = ["scenario=mega", "time.n_slots=12", "env.batch_size=1", "env.check_actions=false"]
 
 
-def extract_old(commit: str, into: Path) -> None:
-    """``hicms`` and ``conf`` of ``commit`` under ``into``, the package renamed ``hicms_old``."""
-    archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", "--format=tar", commit, "hicms", "conf"],
-        check=True,
-        capture_output=True,
-    ).stdout
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+def extract(commit: str, into: Path) -> None:
+    """``hicms`` and ``conf`` of ``commit`` under ``into`` (``git archive``); a named exit where the commit is
+    not in this clone's history."""
+    done = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", "--format=tar", commit, "hicms", "conf"], capture_output=True
+    )
+    if done.returncode != 0:  # a shallow clone, or a commit of another repository
+        sys.exit(f"commit {commit!r} is not in {ROOT}'s history: {done.stderr.decode().strip()}")
+    with tarfile.open(fileobj=io.BytesIO(done.stdout)) as tar:
         tar.extractall(into, filter="data")
+
+
+def extract_old(commit: str, into: Path) -> None:
+    """``extract``, the package renamed ``hicms_old`` (so that both versions import in one process)."""
+    extract(commit, into)
     (into / "hicms").rename(into / "hicms_old")
     pattern = re.compile(r"\b(from|import) hicms(?=[. \n])")
     for path in (into / "hicms_old").rglob("*.py"):

@@ -16,29 +16,17 @@ means every episode's MCR agrees to the last bit.
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import os
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
 
+from lockstep_ab import extract
+
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def extract(commit: str, into: Path) -> None:
-    """``hicms`` and ``conf`` of ``commit`` under ``into``."""
-    done = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", "--format=tar", commit, "hicms", "conf"], capture_output=True
-    )
-    if done.returncode != 0:  # a shallow clone, or a commit of another repository
-        sys.exit(f"train_ab: commit {commit!r} is not in {ROOT}'s history: {done.stderr.decode().strip()}")
-    archive = done.stdout
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(into, filter="data")
 
 
 def train_once(code: Path, out: Path, args: argparse.Namespace) -> dict:

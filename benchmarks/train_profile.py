@@ -22,8 +22,6 @@ from hicms.network.contact_plan import build_contact_plan
 from hicms.run_config import check_run
 from hicms.train import build_agent, env_from_config
 
-EPISODES = 500  # the paper's budget
-
 
 def collect(env, agent, slots: int) -> tuple[dict[str, float], list]:
     """Seconds per slot of each part over ``slots`` slots (after 5 warm-up slots), and the transitions."""
@@ -79,7 +77,8 @@ def main() -> None:
         agent.learner.update(batch)
     per_window = (time.perf_counter() - started) / args.windows
 
-    slots = EPISODES // args.envs * plan.n_slots
+    episodes = run.algorithm.a2c.episodes  # the paper's budget
+    slots = episodes // args.envs * plan.n_slots
     windows = slots // window
     policy_rest = per_slot["policy"] - per_slot["policy networks"]
     rows = [
@@ -91,7 +90,7 @@ def main() -> None:
     ]
     total = sum(t * n for _, t, n in rows)
     print(
-        f"K = 3, Mode 1, train.envs={args.envs}, {args.threads} thread(s); {EPISODES} episodes = {slots} slots "
+        f"K = 3, Mode 1, train.envs={args.envs}, {args.threads} thread(s); {episodes} episodes = {slots} slots "
         f"of collection and {windows} update windows of {window} slots"
     )
     print(f"{'part':<30} {'ms each':>9} {'count':>7} {'s per training':>15} {'share':>6}")

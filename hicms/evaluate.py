@@ -58,8 +58,8 @@ def count_idl_use(env: CmsEnv, td, counts: torch.Tensor) -> None:
     idl_ok = structures.idl_columns(feasible, env.n_aux).any(-1)
     for v, in_view in enumerate((False, True)):
         eligible = idl_ok & (feasible[..., 0] == in_view)
-        counts[:, v, 0] += eligible.sum(1).cpu()
-        counts[:, v, 1] += (eligible & took).sum(1).cpu()
+        counts[:, v, 0] += eligible.sum(1)
+        counts[:, v, 1] += (eligible & took).sum(1)
 
 
 def run_episodes(
@@ -73,7 +73,7 @@ def run_episodes(
     if seed is not None:
         torch.manual_seed(seed)
     exploration = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
-    idl = torch.zeros(env.batch_size[0], len(VIEWS), 2, dtype=torch.long)
+    idl = torch.zeros(env.batch_size[0], len(VIEWS), 2, dtype=torch.long, device=env.device)
     with torch.no_grad(), set_exploration_type(exploration):
         td = env.reset()
         seeds = env.episode_seeds
