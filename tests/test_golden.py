@@ -5,7 +5,8 @@ them as they are; one that should (a new default, a bumped ``RESULTS_VERSION``) 
 
 - a 216-slot K = 3 rollout of every action structure in both modes under seeded uniform-random feasible
   actions: every slot's observations, masks, rewards and metrics;
-- the parameters and optimiser state of HICMS after two training rounds (K = 3, 72-slot episodes);
+- the parameters and optimiser state of HICMS after two training rounds (K = 3, 72-slot episodes), to a
+  relative 1e-5 (float rounding differs between CPUs);
 - the paper experiments' CSV tables of ``python -m hicms.report docs/runs``.
 """
 
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -50,7 +52,10 @@ def rollout_digest(structure: str, mode: str, plan) -> str:
     return digest_tensors(sorted(leaves.items()))
 
 
-def training_digest(tmp: Path) -> str:
+def training_summary(tmp: Path) -> dict[str, list[float]]:
+    """Each parameter and optimiser-state tensor by its sum and its sum of squares (float64). Training's float
+    arithmetic rounds differently on CPUs with other vector units (AVX-512 or not), so training is pinned to a
+    relative 1e-5 (``TRAINING_RTOL``) rather than bit for bit; the rollouts are pinned bit for bit."""
     from hicms.config import compose
     from hicms.train import train
 
@@ -75,7 +80,7 @@ def training_digest(tmp: Path) -> str:
                 optim += [
                     (f"{stage}.{part}.{index}.{k}", v) for k, v in sorted(values.items()) if k != "step"
                 ]
-    return digest_tensors(state + optim)
+    return {name: [float(t.double().sum()), float(t.double().square().sum())] for name, t in state + optim}
 
 
 def report_digest(tmp: Path) -> str:
@@ -98,16 +103,16 @@ def k3_plan():
     return build_contact_plan(plan_config(compose(["scenario=k3"])))
 
 
-def current(tmp: Path) -> dict[str, str]:
+def current(tmp: Path) -> dict:
     plan = k3_plan()
     out = {f"rollout/{s}/{m}": rollout_digest(s, m, plan) for s in STRUCTURES for m in MODES}
-    out["training/hicms"] = training_digest(tmp / "train")
+    out["training/hicms"] = training_summary(tmp / "train")
     out["report/docs_runs"] = report_digest(tmp / "report")
     return out
 
 
 @pytest.fixture(scope="module")
-def golden() -> dict[str, str]:
+def golden() -> dict:
     return json.loads(GOLDEN.read_text())
 
 
@@ -122,8 +127,21 @@ def test_rollouts_match_their_golden_digest(golden, plan, structure, mode):
     assert rollout_digest(structure, mode, plan) == golden[f"rollout/{structure}/{mode}"]
 
 
-def test_two_training_rounds_match_their_golden_digest(golden, tmp_path):
-    assert training_digest(tmp_path) == golden["training/hicms"]
+TRAINING_RTOL = 1e-5
+
+
+def test_two_training_rounds_match_their_golden_summary(golden, tmp_path):
+    got, want = training_summary(tmp_path), golden["training/hicms"]
+    assert sorted(got) == sorted(want)
+    off = {
+        name: (got[name], want[name])
+        for name in want
+        if not all(
+            math.isclose(a, b, rel_tol=TRAINING_RTOL, abs_tol=1e-9)
+            for a, b in zip(got[name], want[name], strict=True)
+        )
+    }
+    assert off == {}
 
 
 def test_the_archive_report_matches_its_golden_digest(golden, tmp_path):
