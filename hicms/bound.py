@@ -38,7 +38,7 @@ import torch
 from omegaconf import DictConfig
 
 from hicms.atomic import write_json
-from hicms.cli import hydra_task
+from hicms.cli import hydra_task, run_entry_point
 from hicms.config import ConfigError, build, require, to_container
 from hicms.contact_graph import earliest_delivery, one_intra_op_thread
 from hicms.env.tables import StaticTables
@@ -851,4 +851,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_entry_point(main)

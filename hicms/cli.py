@@ -41,12 +41,78 @@ def named(err: BaseException) -> HicmsError | None:
     return None
 
 
+# Hydra's options that take a value, and its flags: argparse takes them only before the overrides
+_VALUE_OPTIONS = {
+    "-cp",
+    "--config-path",
+    "-cn",
+    "--config-name",
+    "-cd",
+    "--config-dir",
+    "-c",
+    "--cfg",
+    "-p",
+    "--package",
+    "--experimental-rerun",
+}
+_FLAGS = {
+    "-m",
+    "--multirun",
+    "-r",
+    "--run",
+    "--resolve",
+    "-sc",
+    "--shell-completion",
+    "-h",
+    "--help",
+    "--hydra-help",
+}
+# --info takes one of these topics, or none
+_INFO = {"-i", "--info"}
+_INFO_TOPICS = {"all", "config", "defaults", "defaults-tree", "plugins", "searchpath"}
+
+
+def hydra_argv(argv: list[str]) -> list[str]:
+    """``argv`` with Hydra's options (``--config-dir DIR`` and the like) moved before the overrides, so that
+    they work in any position (argparse stops reading options at the first override)."""
+    options, rest = [], []
+    i = 1
+    while i < len(argv):
+        arg = argv[i]
+        name = arg.split("=", 1)[0]
+        topic = name in _INFO and i + 1 < len(argv) and argv[i + 1] in _INFO_TOPICS
+        if (name in _VALUE_OPTIONS or topic) and "=" not in arg and i + 1 < len(argv):
+            options += argv[i : i + 2]
+            i += 2
+            continue
+        if name in _INFO:
+            options.append(arg)
+            i += 1
+            continue
+        (options if name in _VALUE_OPTIONS or arg in _FLAGS else rest).append(arg)
+        i += 1
+    return argv[:1] + options + rest
+
+
+def run_entry_point(main: Callable[[], Any]) -> None:
+    """Run a Hydra entry point's ``main`` with Hydra's options accepted in any position."""
+    sys.argv = hydra_argv(sys.argv)
+    main()
+
+
 def hydra_task(task: Callable[[Any], Any]) -> Callable[[Any], Any]:
-    """Wrap a Hydra task function (below ``@hydra.main``) in the error boundary."""
+    """Wrap a Hydra task function (below ``@hydra.main``) in the error boundary; a command line that swaps a
+    domain must name its scenario (hicms.config.require_scenario_name)."""
 
     @functools.wraps(task)
     def wrapped(cfg: Any) -> Any:
         try:
+            from hydra.core.hydra_config import HydraConfig
+
+            from hicms.config import require_scenario_name
+
+            if HydraConfig.initialized():
+                require_scenario_name(list(HydraConfig.get().overrides.task))
             return task(cfg)
         except Exception as err:
             found = named(err)

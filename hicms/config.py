@@ -141,37 +141,101 @@ def _coerce(hint: Any, value: Any, path: str) -> Any:
 
 @dataclass
 class ConstellationConfig:
-    """Orbits of one domain: a Walker pattern, or a TLE file whose satellites are listed plane-major."""
+    """Orbits of one domain: a Walker pattern, or a TLE file that hicms organises into a +Grid
+    (hicms.network.constellation: planes from RAAN, orbital order, spares and off-shell satellites left out)."""
 
-    planes: int
-    sats_per_plane: int
+    # Walker: required; TLE: null = detected from the file
+    planes: int | None = None
+    sats_per_plane: int | None = None
     altitude_km: float = 0.0
     inclination_deg: float = 0.0
     source: str = "walker"  # walker | tle
-    pattern: str = "delta"  # delta | star (star: RAAN spread 180 deg and no ISLs across the seam)
+    # delta | star (star: RAAN spread 180 deg and no ISLs across the seam); null = delta for a Walker pattern,
+    # detected from the planes' RAANs for a TLE file
+    pattern: str | None = None
     phasing: int = 0
     raan_spread_deg: float | None = None
     raan_offset_deg: float = 0.0
     eccentricity: float = 0.0
     arg_perigee_deg: float = 0.0
     tle_file: str | None = None
+    # a TLE domain's shell: satellites this close to the median mean altitude and inclination
+    shell_tolerance_km: float = 10.0
+    shell_tolerance_deg: float = 3.0
+    # a TLE this many days from the scenario epoch is warned of, past max_age_days refused (sgp4 drifts by
+    # about a km a day in LEO)
+    stale_days: float = 14.0
+    max_age_days: float = 365.0
 
     @property
     def n_sats(self) -> int:
+        if self.planes is None or self.sats_per_plane is None:
+            raise ConfigError(
+                f"constellation.tle_file={self.tle_file!r}: its size is known once its plan is built "
+                "(use the plan's domains)"
+            )
         return self.planes * self.sats_per_plane
 
     def validate(self, path: str) -> None:
         require(self.source in ("walker", "tle"), f"{path}.source", self.source, "must be 'walker' or 'tle'")
         require(
-            self.pattern in ("delta", "star"), f"{path}.pattern", self.pattern, "must be 'delta' or 'star'"
+            self.pattern in (None, "delta", "star"),
+            f"{path}.pattern",
+            self.pattern,
+            "must be 'delta', 'star' or null (a TLE file's is detected)",
         )
-        require(self.planes > 0, f"{path}.planes", self.planes, "must be a positive count")
-        require(
-            self.sats_per_plane > 0, f"{path}.sats_per_plane", self.sats_per_plane, "must be a positive count"
-        )
+        for key in ("planes", "sats_per_plane"):
+            value = getattr(self, key)
+            if value is None:
+                require(
+                    self.source == "tle", f"{path}.{key}", value, "a Walker pattern needs a positive count"
+                )
+            else:
+                require(value > 0, f"{path}.{key}", value, "must be a positive count")
         if self.source == "tle":
             require(self.tle_file is not None, f"{path}.tle_file", self.tle_file, "a TLE domain needs a file")
+            require(
+                self.shell_tolerance_km > 0,
+                f"{path}.shell_tolerance_km",
+                self.shell_tolerance_km,
+                "must be > 0",
+            )
+            require(
+                self.shell_tolerance_deg > 0,
+                f"{path}.shell_tolerance_deg",
+                self.shell_tolerance_deg,
+                "must be > 0",
+            )
+            require(
+                0 < self.stale_days <= self.max_age_days,
+                f"{path}.stale_days",
+                self.stale_days,
+                f"must lie in (0, max_age_days={self.max_age_days}]",
+            )
+            walker_only = {
+                "altitude_km": 0.0,
+                "inclination_deg": 0.0,
+                "phasing": 0,
+                "raan_spread_deg": None,
+                "raan_offset_deg": 0.0,
+                "eccentricity": 0.0,
+                "arg_perigee_deg": 0.0,
+            }
+            for key, unset in walker_only.items():
+                require(
+                    getattr(self, key) == unset,
+                    f"{path}.{key}",
+                    getattr(self, key),
+                    "a Walker setting, and a TLE domain's orbits and phasing come from its file: swap the whole "
+                    "domain (domain@scenario.domains.<KEY>=<your TLE domain file>) rather than set source: tle",
+                )
             return
+        require(
+            self.tle_file is None,
+            f"{path}.tle_file",
+            self.tle_file,
+            "a Walker domain flies no TLE file: set source: tle to fly it",
+        )
         require(
             0 < self.altitude_km <= MAX_ALTITUDE_KM,
             f"{path}.altitude_km",
@@ -192,6 +256,17 @@ class ConstellationConfig:
             f"{path}.phasing",
             self.phasing,
             f"Walker phasing F must lie in [0, planes-1={self.planes - 1}]",
+        )
+
+    def filled_from(self, flown: ConstellationConfig) -> ConstellationConfig:
+        """This configuration with what a plan detects (a TLE file's planes, sizes, pattern and phasing; a
+        Walker pattern's default delta) taken from ``flown``: equal to ``flown`` if that plan flew it."""
+        return dataclasses.replace(
+            self,
+            planes=self.planes if self.planes is not None else flown.planes,
+            sats_per_plane=self.sats_per_plane if self.sats_per_plane is not None else flown.sats_per_plane,
+            pattern=self.pattern if self.pattern is not None else flown.pattern,
+            phasing=flown.phasing if self.source == "tle" else self.phasing,
         )
 
     def walker_raan_spread_deg(self) -> float:
@@ -239,8 +314,23 @@ class ScenarioConfig:
     # explicit auxiliary-domain pairs [[A, B], ...]; null = all others for K <= 3, a ring of two for K > 3
     auxiliary_pairs: list[list[str]] | None = None
     description: str = ""
+    # slot 0 of this scenario: an ISO 8601 date-time, or "tle" for its TLEs' epoch (the latest element set,
+    # floored to the minute); null = "tle" when a domain flies a TLE file, else time.epoch_utc
+    epoch_utc: str | None = None
+
+    @property
+    def flies_tles(self) -> bool:
+        return any(d.constellation.source == "tle" for d in self.domains.values())
 
     def validate(self, path: str) -> None:
+        if self.epoch_utc is not None and self.epoch_utc != "tle":
+            check_epoch(f"{path}.epoch_utc", self.epoch_utc)
+        require(
+            self.epoch_utc != "tle" or self.flies_tles,
+            f"{path}.epoch_utc",
+            self.epoch_utc,
+            "no domain of this scenario flies a TLE file: give a date-time or null",
+        )
         require(
             len(self.domains) >= 2,
             f"{path}.domains",
@@ -410,6 +500,21 @@ class GroundConfig:
         return out
 
 
+def check_epoch(key: str, text: str) -> None:
+    from hicms.physics.time import parse_epoch_utc
+
+    try:
+        year = parse_epoch_utc(text).year
+    except (ValueError, TypeError) as err:
+        raise ConfigError(f"{key}={text!r}: not an ISO 8601 date-time (e.g. 2022-10-15T04:00:00Z)") from err
+    require(
+        EPOCH_YEARS[0] <= year <= EPOCH_YEARS[1],
+        key,
+        text,
+        f"must lie in the years {EPOCH_YEARS[0]}-{EPOCH_YEARS[1]}, where the sun's almanac position holds",
+    )
+
+
 @dataclass
 class TimeConfig:
     epoch_utc: str = "2022-10-15T04:00:00Z"
@@ -417,21 +522,7 @@ class TimeConfig:
     n_slots: int = 216
 
     def validate(self, path: str) -> None:
-        from hicms.physics.time import parse_epoch_utc
-
-        try:
-            parse_epoch_utc(self.epoch_utc)
-        except ValueError as err:
-            raise ConfigError(
-                f"{path}.epoch_utc={self.epoch_utc!r}: not an ISO 8601 date-time (e.g. 2022-10-15T04:00:00Z)"
-            ) from err
-        year = parse_epoch_utc(self.epoch_utc).year
-        require(
-            EPOCH_YEARS[0] <= year <= EPOCH_YEARS[1],
-            f"{path}.epoch_utc",
-            self.epoch_utc,
-            f"must lie in the years {EPOCH_YEARS[0]}-{EPOCH_YEARS[1]}, where the sun's almanac position holds",
-        )
+        check_epoch(f"{path}.epoch_utc", self.epoch_utc)
         require(1.0 <= self.slot_s <= 86_400.0, f"{path}.slot_s", self.slot_s, "must lie in [1, 86400] s")
         require(
             0 < self.n_slots <= 100_000, f"{path}.n_slots", self.n_slots, "must be a count in [1, 100000]"
@@ -555,12 +646,43 @@ def hydra_context():
         GlobalHydra.instance().clear()
 
 
-def compose(overrides: list[str] | None = None, config_name: str = "config") -> DictConfig:
-    """Compose the project configuration outside a Hydra app (tests, notebooks)."""
+def require_scenario_name(overrides: list[str]) -> None:
+    """A command line that swaps a domain (``domain@scenario.domains.D1=...``) or the file or source a domain
+    flies must also set ``scenario.name``: the stock name would label outputs as the stock scenario."""
+    keys = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
+    changed = [
+        k
+        for k in keys
+        if k.startswith("domain@scenario.domains.")
+        or (
+            k.startswith("scenario.domains.")
+            and k.endswith((".constellation", ".constellation.tle_file", ".constellation.source"))
+        )
+    ]
+    if changed and "scenario.name" not in keys:
+        raise ConfigError(
+            f"{changed[0]}: changes the scenario's satellites, so outputs would carry the stock scenario's name; "
+            "name the scenario too (scenario.name=...)"
+        )
+
+
+def compose(
+    overrides: list[str] | None = None, config_name: str = "config", config_dir: str | Path | None = None
+) -> DictConfig:
+    """Compose the project configuration outside a Hydra app (tests, notebooks); ``config_dir`` is a folder of
+    the user's own config groups (``domain/``, ``scenario/`` ...) added to the search path as ``--config-dir``
+    is on a command line: after the project's, so its files need names of their own."""
     from hydra import compose as hydra_compose
 
+    overrides = list(overrides or [])
+    require_scenario_name(overrides)
+    if config_dir is not None:
+        folder = Path(config_dir).expanduser().resolve()
+        if not folder.is_dir():
+            raise ConfigError(f"config_dir={str(config_dir)!r}: not a folder")
+        overrides.insert(0, f"hydra.searchpath=['file://{folder}']")
     with hydra_context():
-        return hydra_compose(config_name=config_name, overrides=list(overrides or []))
+        return hydra_compose(config_name=config_name, overrides=overrides)
 
 
 def expand_sweep(arguments: list[str]) -> list[list[str]]:

@@ -18,7 +18,7 @@ import torch
 from omegaconf import DictConfig
 
 from hicms.atomic import write_json
-from hicms.cli import hydra_task
+from hicms.cli import hydra_task, run_entry_point
 from hicms.config import apply_runtime
 from hicms.env.cms_env import GROUPS, CmsEnv
 from hicms.env.structures import BMS_ACTIONS
@@ -119,4 +119,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_entry_point(main)

@@ -17,7 +17,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from hicms.algorithms import build_agent
 from hicms.atomic import write_json
 from hicms.checkpoint import CheckpointError, check_evaluation, load_checkpoint, run_identity
-from hicms.cli import hydra_task
+from hicms.cli import hydra_task, run_entry_point
 from hicms.config import apply_runtime
 from hicms.env import structures
 from hicms.env.cms_env import CmsEnv, env_from_config
@@ -194,4 +194,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_entry_point(main)

@@ -27,8 +27,17 @@ from omegaconf import DictConfig, OmegaConf
 
 from hicms.algorithms import LEARNED
 from hicms.atomic import write_json
-from hicms.cli import hydra_task
-from hicms.config import CONF_DIR, build, expand_sweep, hydra_context, integer_key, require, to_container
+from hicms.cli import hydra_task, run_entry_point
+from hicms.config import (
+    CONF_DIR,
+    build,
+    expand_sweep,
+    hydra_context,
+    integer_key,
+    require,
+    resolve_data_path,
+    to_container,
+)
 from hicms.evaluate import EPISODE_FIELDS, evaluate
 from hicms.run_config import check_run
 from hicms.train import train
@@ -182,11 +191,27 @@ def job_identity(cfg: Any) -> str:
         if isinstance(node, dict) and last in node:
             if key not in IDENTITY_DEFAULTS or node[last] == IDENTITY_DEFAULTS[key]:
                 node.pop(last)
+    digests = tle_digests(cfg)
+    for key in digests:  # a TLE file is its contents, wherever it lies (Walker identities are unchanged)
+        container["scenario"]["domains"][key]["constellation"].pop("tle_file")
     container = _canonical(container)
     container["effective_eval_seed"] = effective_eval_seed(cfg)
+    if digests:
+        container["tle_sha256"] = digests
     container["results_version"] = RESULTS_VERSION
     text = json.dumps(container, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def tle_digests(cfg: Any) -> dict[str, str | None]:
+    """Each TLE domain's file by the SHA-256 of its contents (None for a missing file, which the plan names)."""
+    out = {}
+    for key, domain in (OmegaConf.select(cfg, "scenario.domains", default=None) or {}).items():
+        con = domain.get("constellation") or {}
+        if con.get("source") == "tle" and con.get("tle_file"):
+            path = resolve_data_path(str(con.tle_file))
+            out[key] = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+    return out
 
 
 def effective_eval_seed(cfg: Any) -> int:
@@ -418,4 +443,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_entry_point(main)

@@ -36,7 +36,7 @@ import torch
 from omegaconf import DictConfig
 
 from hicms.atomic import atomic_open
-from hicms.cli import hydra_task
+from hicms.cli import hydra_task, run_entry_point
 from hicms.config import ConfigError, apply_runtime
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 from hicms.physics.constants import EARTH_RADIUS_KM, SPEED_OF_LIGHT_KM_S
@@ -56,12 +56,13 @@ NPZ_KEYS = (
     "elevation_mask_deg",
     "los_margin_km",
     "earth_radius_km",
-    "propagator",
+    "domain_propagator",
     "sat_domain",
     "sat_plane",
     "sat_slot",
     "sat_is_cs",
     "sat_elements",
+    "sat_tle",
     "sat_pos_ecef_km",
     "station_lat_deg",
     "station_lon_deg",
@@ -96,12 +97,13 @@ def plan_arrays(plan: ContactPlan) -> dict[str, np.ndarray]:
         "elevation_mask_deg": np.array(plan.elevation_mask_deg, dtype=np.float64),
         "los_margin_km": np.array(plan.los_margin_km, dtype=np.float64),
         "earth_radius_km": np.array(EARTH_RADIUS_KM, dtype=np.float64),
-        "propagator": np.array(plan.propagator),
+        "domain_propagator": np.array(plan.domain_propagators, dtype=np.str_),
         "sat_domain": cpu(topo.sat_domain, np.int64),
         "sat_plane": cpu(topo.sat_plane, np.int64),
         "sat_slot": cpu(topo.sat_slot, np.int64),
         "sat_is_cs": cpu(topo.sat_is_cs, np.bool_),
         "sat_elements": cpu(plan.sat_elements, np.float64),
+        "sat_tle": np.array(plan.sat_tle, dtype=np.str_),
         "sat_pos_ecef_km": cpu(plan.sat_pos_ecef_km, np.float64),
         "station_lat_deg": np.array([s.latitude_deg for s in stations], dtype=np.float64),
         "station_lon_deg": np.array([s.longitude_deg for s in stations], dtype=np.float64),
@@ -425,4 +427,4 @@ def with_hydra_defaults(argv: list[str]) -> list[str]:
 
 if __name__ == "__main__":
     sys.argv = with_hydra_defaults(sys.argv)
-    main()
+    run_entry_point(main)

@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from hicms.algorithms import RULE_BASED
 from hicms.atomic import atomic_open, write_json, write_text
 from hicms.checkpoint import CheckpointError
-from hicms.cli import hydra_task
+from hicms.cli import hydra_task, run_entry_point
 from hicms.config import compose, plan_config
 from hicms.evaluate import evaluate
 from hicms.network.contact_plan import build_contact_plan
@@ -27,23 +27,25 @@ from hicms.train import train
 BASELINES_LEARNED = ("idms", "icms")
 
 
-def with_algorithm(cfg: DictConfig, name: str, extra: list[str]) -> DictConfig:
-    """The same run configuration with another algorithm group selected."""
-    return compose(
-        [
-            f"algorithm={name}",
-            f"scenario={cfg.scenario.name}",
-            f"mode={cfg.mode.name}",
-            f"seed={cfg.seed}",
-            f"eval.episodes={cfg.eval.episodes}",
-            f"eval.seed={cfg.eval.seed}",
-            f"device={cfg.device}",
-            *extra,
-        ]
-    )
+def with_algorithm(name: str, overrides: list[str], config_dir: str | None) -> DictConfig:
+    """The run's configuration (its command line's ``overrides`` and ``--config-dir``) with another algorithm
+    group selected."""
+    return compose([f"algorithm={name}", *overrides], config_dir=config_dir)
 
 
-def main_job(cfg: DictConfig, out_root: Path, extra: list[str]) -> tuple[list[dict], dict]:
+def user_config_dir() -> str | None:
+    """The folder ``--config-dir`` added to this Hydra app's search path, if any."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return None
+    sources = HydraConfig.get().runtime.config_sources
+    return next((s.path.removeprefix("file://") for s in sources if s.provider == "command-line"), None)
+
+
+def main_job(
+    cfg: DictConfig, out_root: Path, extra: list[str], config_dir: str | None = None
+) -> tuple[list[dict], dict]:
     plan = build_contact_plan(plan_config(cfg))
     cfg = copy.deepcopy(cfg)
     OmegaConf.set_struct(cfg, False)
@@ -54,13 +56,13 @@ def main_job(cfg: DictConfig, out_root: Path, extra: list[str]) -> tuple[list[di
     for name in BASELINES_LEARNED:
         ckpt = out_root / name / "checkpoint.pt"
         if ckpt.exists():
-            other = with_algorithm(cfg, name, [*extra, f"checkpoint={ckpt}"])
+            other = with_algorithm(name, [*extra, f"checkpoint={ckpt}"], config_dir)
             try:
                 rows.append(evaluate(other, plan=plan, out=out_root / name / "eval.json"))
             except CheckpointError as err:  # another run's policy is left out of this run's table
                 print(f"{name} left out of the table: {err}")
     for name in RULE_BASED:
-        other = with_algorithm(cfg, name, extra)
+        other = with_algorithm(name, extra, config_dir)
         rows.append(evaluate(other, plan=plan, out=out_root / name / "eval.json"))
     return rows, summary
 
@@ -110,7 +112,7 @@ def main(cfg: DictConfig) -> None:
     out_root = writable_folder("outputs/main", hydra.utils.to_absolute_path("outputs/main"))
     for name in ("summary.md", "summary.json"):
         (out_root / name).unlink(missing_ok=True)
-    rows, summary = main_job(cfg, out_root, extra)
+    rows, summary = main_job(cfg, out_root, extra, user_config_dir())
     text = table(rows)
     write_text(
         out_root / "summary.md",
@@ -131,4 +133,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_entry_point(main)

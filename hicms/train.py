@@ -20,7 +20,7 @@ from torchrl.collectors import Collector
 from hicms.algorithms import build_agent
 from hicms.atomic import remove_stale_temps, write_json
 from hicms.checkpoint import CheckpointError, check_resume, load_checkpoint, run_identity, save_checkpoint
-from hicms.cli import hydra_task
+from hicms.cli import hydra_task, run_entry_point
 from hicms.config import ConfigError, apply_runtime
 from hicms.env.cms_env import env_from_config
 from hicms.evaluate import evaluate
@@ -207,4 +207,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_entry_point(main)

@@ -302,15 +302,21 @@ def test_a_changed_tle_file_is_another_run(tmp_path):
     copy = tmp_path / "gps.tle"
     copy.write_text(tle)
     key = "scenario.domains.D4.constellation.tle_file"
-    before = run_identity(compose(["scenario=k4_gps_tle", f"{key}={copy}"]))
+    before = run_identity(compose(["scenario=k4_gps_tle", "scenario.name=gps_copy", f"{key}={copy}"]))
     copy.write_text(tle.replace("GPS", "GPs", 1))
-    after = run_identity(compose(["scenario=k4_gps_tle", f"{key}={copy}"]))
+    after = run_identity(compose(["scenario=k4_gps_tle", "scenario.name=gps_copy", f"{key}={copy}"]))
     assert [d[0] for d in differences(before, after)] == [f"{key}:sha256"]
     # a byte-identical copy elsewhere is the same input
     elsewhere = tmp_path / "other" / "gps.tle"
     elsewhere.parent.mkdir()
     elsewhere.write_text(copy.read_text())
-    assert differences(after, run_identity(compose(["scenario=k4_gps_tle", f"{key}={elsewhere}"]))) == []
+    assert (
+        differences(
+            after,
+            run_identity(compose(["scenario=k4_gps_tle", "scenario.name=gps_copy", f"{key}={elsewhere}"])),
+        )
+        == []
+    )
 
 
 # ------------------------------------------------------------------------------------------ crash consistency
@@ -467,14 +473,23 @@ def test_the_report_refuses_a_result_of_the_wrong_shape(tmp_path, capsys, change
     assert str(job / "result.json") in out and named in out
 
 
-def test_tles_far_from_the_epoch_are_warned_of_and_refused_past_ten_years(caplog):
+def test_a_tle_scenario_flies_at_its_tles_epoch_and_warns_of_or_refuses_stale_ones(caplog):
     gps = ["scenario=k4_gps_tle", "time.n_slots=2"]
-    with caplog.at_level("WARNING", logger="hicms.network.contact_plan"):
-        build_contact_plan(plan_config(compose(gps)))
-    assert "days from its TLE epoch" in caplog.text and "time.epoch_utc='2022-10-15T04:00:00Z'" in caplog.text
+    with caplog.at_level("INFO", logger="hicms.network.contact_plan"):
+        plan = build_contact_plan(plan_config(compose(gps)))
+    # the latest of the sample's element-set epochs (2025-11-21T20:17Z), floored to the minute
+    assert plan.epoch.isoformat() == "2025-11-21T20:16:00+00:00"
+    assert "slot 0 at the TLEs' epoch 2025-11-21T20:16:00" in caplog.text
+    assert "days from its TLE epoch" not in caplog.text
     caplog.clear()
     with caplog.at_level("WARNING", logger="hicms.network.contact_plan"):
-        build_contact_plan(plan_config(compose([*gps, "time.epoch_utc=2025-11-20T00:00:00Z"])))
-    assert "days from its TLE epoch" not in caplog.text
-    with pytest.raises(ConfigError, match=r"days from its TLE epoch: more than 3653 days"):
-        build_contact_plan(plan_config(compose([*gps, "time.epoch_utc=2036-06-01T00:00:00Z"])))
+        build_contact_plan(plan_config(compose([*gps, "scenario.epoch_utc=2026-01-15T00:00:00Z"])))
+    assert "at epoch 2026-01-15T00:00:00Z: " in caplog.text
+    assert "days from its TLE epoch, past stale_days=14" in caplog.text
+    with pytest.raises(ConfigError, match=r"days from its TLE epoch: more than max_age_days=365"):
+        build_contact_plan(plan_config(compose([*gps, "scenario.epoch_utc=2022-10-15T04:00:00Z"])))
+    # time.epoch_utc is a Walker scenario's: set on a TLE scenario it is named, not ignored
+    with pytest.raises(
+        ConfigError, match=r"^time.epoch_utc='2025-01-01T00:00:00Z': a scenario that flies TLEs"
+    ):
+        build_contact_plan(plan_config(compose([*gps, "time.epoch_utc=2025-01-01T00:00:00Z"])))

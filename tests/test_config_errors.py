@@ -38,8 +38,8 @@ D1 = "scenario.domains.D1.constellation"
         ),
         (
             ["scenario=k4_gps_tle", "scenario.domains.D4.constellation.planes=5"],
-            "scenario.domains.D4.constellation.tle_file='tle/gps.tle': holds 24 satellites but planes x "
-            "sats_per_plane = 5 x 4 = 20",
+            "scenario.domains.D4.constellation.tle_file='tle/gps.tle' at epoch 2025-11-21T20:16:00Z: planes=5 "
+            "puts satellites up to",
         ),
         (
             ["scenario.auxiliary_pairs=[[D1,D9]]"],

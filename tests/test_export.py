@@ -23,9 +23,11 @@ C_KM_S = 299792.458
 BYTES_PER_MBPS = 125_000.0
 
 
-def expected_layout(n_slots: int, n_sats: int, n_stations: int, n_links: int) -> dict[str, tuple[str, tuple]]:
+def expected_layout(
+    n_slots: int, n_sats: int, n_stations: int, n_links: int, n_domains: int
+) -> dict[str, tuple[str, tuple]]:
     """Key -> (dtype kind, shape) of the npz, from docs/contact_plan.md."""
-    t, n, g, e = n_slots, n_sats, n_stations, n_links
+    t, n, g, e, k = n_slots, n_sats, n_stations, n_links, n_domains
     return {
         "epoch_utc": ("U", ()),
         "slot_s": ("f", ()),
@@ -33,12 +35,13 @@ def expected_layout(n_slots: int, n_sats: int, n_stations: int, n_links: int) ->
         "elevation_mask_deg": ("f", ()),
         "los_margin_km": ("f", ()),
         "earth_radius_km": ("f", ()),
-        "propagator": ("U", ()),
+        "domain_propagator": ("U", (k,)),
         "sat_domain": ("i", (n,)),
         "sat_plane": ("i", (n,)),
         "sat_slot": ("i", (n,)),
         "sat_is_cs": ("b", (n,)),
         "sat_elements": ("f", (n, 6)),
+        "sat_tle": ("U", (n,)),
         "sat_pos_ecef_km": ("f", (t, n, 3)),
         "station_lat_deg": ("f", (g,)),
         "station_lon_deg": ("f", (g,)),
@@ -65,7 +68,9 @@ def files(plan, tmp_path_factory):
 
 def test_npz_holds_exactly_the_documented_keys(plan, files):
     npz_path, _, _ = files
-    layout = expected_layout(plan.n_slots, plan.n_sats, plan.n_stations, plan.topology.edges.shape[0])
+    layout = expected_layout(
+        plan.n_slots, plan.n_sats, plan.n_stations, plan.topology.edges.shape[0], plan.n_domains
+    )
     with np.load(npz_path) as data:  # no pickles: every entry is a plain array
         assert sorted(data.files) == sorted(layout)
         for key, (kind, shape) in layout.items():
@@ -74,7 +79,7 @@ def test_npz_holds_exactly_the_documented_keys(plan, files):
         assert data["sat_elements"].dtype == np.float64
         assert str(data["epoch_utc"]) == "2022-10-15T04:00:00Z"
         assert float(data["slot_s"]) == 100.0 and int(data["n_slots"]) == 216
-        assert str(data["propagator"]) == "j2" and float(data["earth_radius_km"]) == 6378.137
+        assert data["domain_propagator"].tolist() == ["j2"] * 3 and float(data["earth_radius_km"]) == 6378.137
         assert float(data["elevation_mask_deg"]) == 10.0 and float(data["los_margin_km"]) == 80.0
         np.testing.assert_array_equal(data["sat_pos_ecef_km"], plan.sat_pos_ecef_km.numpy())
         np.testing.assert_array_equal(data["link_feasible"], plan.link_feasible.numpy())

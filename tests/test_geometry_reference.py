@@ -100,10 +100,13 @@ def test_elevations_and_visibility_match_skyfield(plan, satellites, slot_times, 
 
 
 def test_tle_domain_matches_skyfield_from_the_same_lines(ts):
-    overrides = ["scenario=k4_gps_tle", "time.epoch_utc=2025-11-21T00:00:00Z", "time.n_slots=72"]
+    overrides = ["scenario=k4_gps_tle", "scenario.epoch_utc=2025-11-21T00:00:00Z", "time.n_slots=72"]
     plan = build_contact_plan(plan_config(compose(overrides)))
     d4 = (plan.topology.sat_domain == plan.domain_names.index("D4")).numpy()
-    tles = read_tle_file(resolve_data_path(plan.domains[3].constellation.tle_file))
+    # the plan's satellites in its own (plane-major) order: the lines it records for each, which must be the
+    # file's
+    tles = [tuple(text.split("\n")) for text in np.array(plan.sat_tle)[d4]]
+    assert sorted(tles) == sorted(read_tle_file(resolve_data_path(plan.domains[3].constellation.tle_file)))
     times = skyfield_times(ts, plan.epoch, np.arange(plan.n_slots) * plan.slot_s)
     ref = np.stack(
         [EarthSatellite(l1, l2, name, ts).at(times).frame_xyz(itrs).km.T for name, l1, l2 in tles], axis=1

@@ -142,7 +142,7 @@ def test_a_bad_tle_fails_the_plan_naming_the_key_and_the_file(tmp_path, case):
     truncated line a perigee altitude of -6378 km, neither naming the file."""
     _, changes, line, fault = next(c for c in BAD_TLES if c[0] == case)
     path = gps_file(tmp_path, changes)
-    message = plan_error(["scenario=k4_gps_tle", f"{TLE_KEY}={path}"])
+    message = plan_error(["scenario=k4_gps_tle", "scenario.name=gps_bad", f"{TLE_KEY}={path}"])
     assert message.startswith(f"{TLE_KEY}={str(path)!r}: {path}:{line}: ")
     assert fault in message
 
@@ -169,16 +169,17 @@ def test_an_empty_tle_file_is_named(tmp_path):
         read_tle_file(path)
 
 
-def test_an_epoch_far_from_the_tles_names_epoch_file_satellite_and_sgp4_error(monkeypatch):
+def test_an_epoch_far_from_the_tles_names_epoch_file_satellite_and_sgp4_error():
     # past the age limit the plan is refused before sgp4 runs (tests/test_bad_input.py); without the limit,
-    # sgp4's own failure is named
-    monkeypatch.setattr("hicms.network.contact_plan.TLE_MAX_AGE_DAYS", float("inf"))
-    message = plan_error(["scenario=k4_gps_tle", "time.epoch_utc=1990-01-01T00:00:00Z"])
-    assert message.startswith(f"{TLE_KEY}='tle/gps.tle' at time.epoch_utc='1990-01-01T00:00:00Z': ")
-    assert "sgp4 cannot propagate 'GPS BIIF-3  (PRN 24)' (catalogue number 38833, TLE epoch " in message
+    # the satellites sgp4 cannot carry are left out, and the plan that cannot be built without them names them
+    no_limit = "scenario.domains.D4.constellation.max_age_days=1e9"
+    message = plan_error(["scenario=k4_gps_tle", "scenario.epoch_utc=1990-01-01T00:00:00Z", no_limit])
+    assert message.startswith(
+        f"{TLE_KEY}='tle/gps.tle' at epoch 1990-01-01T00:00:00Z: planes=6, but only 4 satellites are on the shell"
+    )
     assert (
-        "days before its TLE epoch: sgp4 error 1, mean eccentricity is outside the range 0.0 to 1.0"
-        in message
+        "satellites were left out, first 'GPS BIIF-3  (PRN 24)': sgp4 cannot carry it to the epoch: sgp4 error 1, "
+        "mean eccentricity is outside the range 0.0 to 1.0" in message
     )
 
 
@@ -308,7 +309,7 @@ def test_a_non_finite_tle_position_names_the_satellite_and_the_file(monkeypatch)
     message = plan_error(["scenario=k4_gps_tle"])
     assert message.startswith(
         "contact plan: a satellite position in km is inf at slot 0 of scenario.domains.D4 satellite 0 "
-        "(plane 0, slot 0, 'GPS BIIF-3  (PRN 24)') ("
+        "(plane 0, slot 0, 'GPS BIIR-8  (PRN 16)') ("
     )
     assert message.endswith(f"its orbit comes from {TLE_KEY}='tle/gps.tle'")
 

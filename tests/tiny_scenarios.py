@@ -157,6 +157,8 @@ def tiny_plan(
         propagator="kepler",
         domain_names=["D1", "D2"],
         domains=domains,
+        domain_propagators=["kepler", "kepler"],
+        sat_tle=[""] * N_SATS,
         stations=[StationConfig(name="G0", latitude_deg=0.0, longitude_deg=0.0)],
         topology=tiny_topology(),
         sat_elements=torch.zeros(N_SATS, 6, dtype=torch.float64),

@@ -9,3 +9,5 @@ defaults:
 name: k4_gps_tle
 description: "4 domains, D4 = real GPS TLEs"
 auxiliary_pairs: null
+# slot 0: null = the TLEs' epoch (the latest element set's, to the minute); or an ISO 8601 date-time
+epoch_utc: null

@@ -19,6 +19,7 @@ Example:
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import torch
@@ -63,13 +64,16 @@ class CmsEnv(EnvBase):
         self.antennas = antennas_per_station
         domains = list(domains) if domains is not None else plan.domains
         for mine, theirs in zip(domains, plan.domains, strict=False):
-            if (mine.name, mine.constellation) != (theirs.name, theirs.constellation) or len(domains) != len(
-                plan.domains
-            ):
+            flown = mine.constellation.filled_from(theirs.constellation)
+            if (mine.name, flown) != (theirs.name, theirs.constellation) or len(domains) != len(plan.domains):
                 raise ConfigError(
                     f"scenario.domains: domain {mine.name!r} does not match the contact plan's "
                     f"{theirs.name!r}: the plan was built for another scenario"
                 )
+        domains = [
+            dataclasses.replace(m, constellation=t.constellation)
+            for m, t in zip(domains, plan.domains, strict=True)
+        ]
         self.domains = domains
         self.classes = mission_classes(domains, plan.n_slots, setup.missions, setup.mode.burst)
         sat_domain, is_cs = plan.topology.sat_domain.cpu(), plan.topology.sat_is_cs.cpu()
@@ -592,9 +596,11 @@ def make_env(
     cfg: Any = None,
     plan: ContactPlan | None = None,
     device: str | None = None,
+    config_dir: str | None = None,
 ) -> CmsEnv:
-    """Build an environment from Hydra overrides or a composed config; reuse ``plan`` when given."""
-    cfg = cfg if cfg is not None else compose(overrides)
+    """Build an environment from Hydra overrides (with the user's ``config_dir`` searched first, see
+    ``hicms.config.compose``) or a composed config; reuse ``plan`` when given."""
+    cfg = cfg if cfg is not None else compose(overrides, config_dir=config_dir)
     return env_from_config(cfg, plan=plan, device=device)
 
 

@@ -9,20 +9,21 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime
 
 import numpy as np
 import torch
 
-from hicms.config import ConfigError, DomainConfig, PlanConfig, StationConfig, resolve_data_path
-from hicms.network.topology import DomainLayout, Topology, build_topology
+from hicms.config import ConfigError, DomainConfig, PlanConfig, StationConfig, TimeConfig, resolve_data_path
+from hicms.network.constellation import grid_findings, organise_tles
+from hicms.network.topology import KIND_IDL, DomainLayout, Topology, build_topology
 from hicms.physics.constants import EARTH_RADIUS_KM
 from hicms.physics.ground import elevation_deg, geodetic_to_ecef_km, local_up
 from hicms.physics.links import srr_feasible
 from hicms.physics.orbits import ELEMENT_NAMES, TleSet, WalkerPattern, propagate_elements, read_tle_file
 from hicms.physics.sun import shadow_margin_km, sun_direction, sunlit_seconds
-from hicms.physics.time import gmst_rad, julian_date, parse_epoch_utc, rotate_inertial_to_earth_fixed
+from hicms.physics.time import gmst_rad, iso_utc, julian_date, parse_epoch_utc, rotate_inertial_to_earth_fixed
 
 SAMPLES_PER_CHUNK = 2_000_000  # satellite-samples propagated at once (about 50 MB of float64 positions)
 
@@ -38,9 +39,11 @@ class ContactPlan:
     n_slots: int
     elevation_mask_deg: float
     los_margin_km: float
-    propagator: str
+    propagator: str  # geometry.propagator: how Walker domains fly
     domain_names: list[str]
-    domains: list[DomainConfig]
+    domains: list[DomainConfig]  # as flown: a TLE domain's planes, sizes, pattern and phasing filled in
+    domain_propagators: list[str]  # per domain: sgp4 (a TLE file) or the Walker propagator
+    sat_tle: list[str]  # per satellite: its TLE's three lines (name, line 1, line 2), empty for a Walker one
     stations: list[StationConfig]
     topology: Topology
     sat_elements: torch.Tensor  # [N, 6]
@@ -83,24 +86,83 @@ def _prefixed(prefix: str) -> Iterator[None]:
         raise ConfigError(f"{prefix}: {err}") from err
 
 
+def _tle_file_key(path: str, domain: DomainConfig) -> str:
+    return f"{path}.constellation.tle_file={domain.constellation.tle_file!r}"
+
+
+def read_scenario_tles(cfg: PlanConfig) -> dict[str, list[tuple[str, str, str]]]:
+    """Every TLE domain's element sets, by domain key, each file checked (hicms.physics.orbits)."""
+    out = {}
+    for key, domain in cfg.scenario.domains.items():
+        if domain.constellation.source == "tle":
+            with _prefixed(_tle_file_key(f"scenario.domains.{key}", domain)):
+                out[key] = read_tle_file(resolve_data_path(domain.constellation.tle_file))
+    return out
+
+
+def tle_epoch(tles: dict[str, list[tuple[str, str, str]]]) -> datetime:
+    """The TLEs' epoch: the latest element set's, floored to the minute (every TLE is carried forward)."""
+    latest = max(TleSet(t).epochs_jd().max() for t in tles.values())
+    return parse_epoch_utc(iso_utc(latest)).replace(second=0, microsecond=0)
+
+
+def scenario_epoch(cfg: PlanConfig, tles: dict[str, list[tuple[str, str, str]]]) -> datetime:
+    """Slot 0: scenario.epoch_utc when it is a date-time, the TLEs' epoch for a scenario that flies TLEs (unless
+    it names a date-time), else time.epoch_utc."""
+    chosen = cfg.scenario.epoch_utc
+    if chosen is not None and chosen != "tle":
+        return parse_epoch_utc(chosen)
+    if not tles:
+        return parse_epoch_utc(cfg.time.epoch_utc)
+    if chosen is None and cfg.time.epoch_utc != TimeConfig.epoch_utc:
+        raise ConfigError(
+            f"time.epoch_utc={cfg.time.epoch_utc!r}: a scenario that flies TLEs starts at its TLEs' epoch, "
+            "and time.epoch_utc is not used; to fly the TLEs at another time set "
+            f"scenario.epoch_utc={cfg.time.epoch_utc!r} (+scenario.epoch_utc where the scenario file lacks it)"
+        )
+    epoch = tle_epoch(tles)
+    log.info("scenario %s: slot 0 at the TLEs' epoch %s", cfg.scenario.name, epoch.isoformat())
+    return epoch
+
+
 def _domain_propagator(
-    domain: DomainConfig, path: str, epoch: datetime, j2: bool, device: torch.device
-) -> tuple[Callable[[torch.Tensor], torch.Tensor], np.ndarray, list[str]]:
-    """A function from times [S] (s after the epoch) to inertial positions [S, N_k, 3], the elements [N_k, 6]
-    and the satellites' names (the TLE names; empty for a Walker pattern)."""
+    domain: DomainConfig,
+    path: str,
+    epoch: datetime,
+    j2: bool,
+    device: torch.device,
+    tles: list[tuple[str, str, str]] | None,
+) -> tuple[Callable[[torch.Tensor], torch.Tensor], np.ndarray, list[str], DomainConfig, list[str]]:
+    """A function from times [S] (s after the epoch) to inertial positions [S, N_k, 3], the elements [N_k, 6],
+    the satellites' names (the TLE names; empty for a Walker pattern), the domain as flown (a TLE file's planes,
+    sizes, pattern and phasing filled in) and the TLE lines flown (empty for a Walker pattern)."""
     con = domain.constellation
     if con.source == "tle":
-        where = f"{path}.constellation.tle_file={con.tle_file!r}"
-        with _prefixed(where):
-            tles = read_tle_file(resolve_data_path(con.tle_file))
-        if len(tles) != con.n_sats:
-            raise ConfigError(
-                f"{where}: holds {len(tles)} satellites "
-                f"but planes x sats_per_plane = {con.planes} x {con.sats_per_plane} = {con.n_sats}"
-            )
-        tle_set = TleSet(tles)
-        at_epoch = f"{where} at time.epoch_utc={epoch.isoformat().replace('+00:00', 'Z')!r}"
-        _check_tle_age(tle_set, epoch, at_epoch)
+        where = _tle_file_key(path, domain)
+        at_epoch = f"{where} at epoch {epoch.isoformat().replace('+00:00', 'Z')}"
+        grid = organise_tles(
+            tles,
+            epoch,
+            at_epoch,
+            planes=con.planes,
+            sats_per_plane=con.sats_per_plane,
+            pattern=con.pattern,
+            shell_tolerance_km=con.shell_tolerance_km,
+            shell_tolerance_deg=con.shell_tolerance_deg,
+            max_age_days=con.max_age_days,
+        )
+        check_tle_age(TleSet(grid.tles), epoch, at_epoch, con.stale_days, con.max_age_days)
+        tle_set = TleSet(grid.tles)
+        flown = replace(
+            domain,
+            constellation=replace(
+                con,
+                planes=grid.planes,
+                sats_per_plane=grid.sats_per_plane,
+                pattern=grid.pattern,
+                phasing=grid.phasing,
+            ),
+        )
 
         def tle_positions(times_s: torch.Tensor) -> torch.Tensor:
             with _prefixed(at_epoch):
@@ -108,7 +170,8 @@ def _domain_propagator(
 
         with _prefixed(at_epoch):
             elements = tle_set.mean_elements_at(epoch)
-        return tle_positions, elements, tle_set.names
+        lines = [f"{name}\n{l1}\n{l2}" for name, l1, l2 in grid.tles]
+        return tle_positions, elements, tle_set.names, flown, lines
     pattern = WalkerPattern(
         planes=con.planes,
         sats_per_plane=con.sats_per_plane,
@@ -122,25 +185,65 @@ def _domain_propagator(
     )
     elements = pattern.elements()
     walker = lambda times_s: propagate_elements(elements, times_s, j2=j2, device=device)  # noqa: E731
-    return walker, elements, [""] * con.n_sats
+    flown = replace(domain, constellation=replace(con, pattern=con.pattern or "delta"))
+    return walker, elements, [""] * con.n_sats, flown, [""] * con.n_sats
 
 
-# a TLE carries its satellite for days to weeks (sgp4's accuracy degrades by about a km a day in LEO); past
-# TLE_STALE_DAYS a plan is built with a warning, past TLE_MAX_AGE_DAYS it is refused
-TLE_STALE_DAYS = 14.0
-TLE_MAX_AGE_DAYS = 3653.0
-
-
-def _check_tle_age(tle_set: TleSet, epoch, where: str) -> None:
+def check_tle_age(tle_set: TleSet, epoch, where: str, stale_days: float, max_days: float) -> None:
+    """Warn of a TLE carried past ``stale_days`` from its epoch, refuse one past ``max_days`` (sgp4's accuracy
+    degrades by about a km a day in LEO)."""
     ages = tle_set.age_days(epoch)
     worst = int(np.argmax(ages))
     what = f"{where}: {tle_set.names[worst]!r} is {ages[worst]:.0f} days from its TLE epoch"
-    if ages[worst] > TLE_MAX_AGE_DAYS:
+    if ages[worst] > max_days:
         raise ConfigError(
-            f"{what}: more than {TLE_MAX_AGE_DAYS:.0f} days; set time.epoch_utc near the TLEs' epochs"
+            f"{what}: more than max_age_days={max_days:g}; set scenario.epoch_utc near the TLEs' epochs "
+            "(or null: the TLEs' own; +scenario.epoch_utc where the scenario file lacks it)"
         )
-    if ages[worst] > TLE_STALE_DAYS:
-        log.warning("%s (sgp4 is accurate for days to weeks; set time.epoch_utc near the TLEs' epochs)", what)
+    if ages[worst] > stale_days:
+        log.warning(
+            "%s, past stale_days=%g (sgp4 is accurate for days to weeks; set scenario.epoch_utc near the TLEs' "
+            "epochs, or null: the TLEs' own)",
+            what,
+            stale_days,
+        )
+
+
+def check_structure(
+    keys: list[str],
+    domains: list[DomainConfig],
+    layouts: list[DomainLayout],
+    propagators: list[Callable[[torch.Tensor], torch.Tensor]],
+    topo: Topology,
+    feasible: torch.Tensor,
+) -> None:
+    """Each domain's +Grid against its orbits (hicms.network.constellation.grid_findings): a ConfigError for
+    neighbours that are not neighbours in orbit, a warning for a seam that contradicts the pattern or a low
+    share of feasible ISLs."""
+    times = torch.tensor([0.0, 1.0], dtype=torch.float64, device=feasible.device)
+    owner = topo.sat_domain[topo.edges[:, 0]]
+    for k, (key, domain, layout, propagate) in enumerate(
+        zip(keys, domains, layouts, propagators, strict=True)
+    ):
+        pos = propagate(times)
+        isl = (owner == k) & (topo.edge_kind != KIND_IDL)
+        findings = grid_findings(
+            domain.name,
+            layout.planes,
+            layout.sats_per_plane,
+            layout.star,
+            pos[0],
+            pos[1],
+            topo.edge_kind[isl],
+            feasible[:, isl],
+        )
+        con = domain.constellation
+        source = f"tle_file={con.tle_file!r}" if con.source == "tle" else "Walker pattern"
+        for found in findings:
+            text = f"scenario.domains.{key} ({domain.name}, {source}): {found.problem}"
+            if found.fatal:
+                raise ConfigError(text)
+            log.warning("%s", text)
 
 
 def _check_above_margin(elements: np.ndarray, margin_km: float, path: str) -> None:
@@ -170,18 +273,23 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
     """Propagate every domain, then derive visibility, sunlight, topology and link states."""
     device = torch.device(device)
     stations = cfg.ground.resolved_stations("ground")  # read first: a bad file fails before any propagation
-    epoch = parse_epoch_utc(cfg.time.epoch_utc)
+    tles = read_scenario_tles(cfg)
+    epoch = scenario_epoch(cfg, tles)
     slot_s, n_slots, sub = cfg.time.slot_s, cfg.time.n_slots, cfg.geometry.sunlight_substeps
     j2 = cfg.geometry.propagator == "j2"
     # samples every slot_s / sub seconds; every sub-th sample is a slot start
     sample_s = torch.arange(n_slots * sub + 1, dtype=torch.float64, device=device) * (slot_s / sub)
 
-    propagators, elements, layouts, labels, sources = [], [], [], [], []
+    propagators, elements, layouts, labels, sources, flown_domains, tle_lines = [], [], [], [], [], [], []
     offset = 0
     for key, domain in cfg.scenario.domains.items():
         path = f"scenario.domains.{key}"
+        propagate, el, tle_names, domain, lines = _domain_propagator(
+            domain, path, epoch, j2, device, tles.get(key)
+        )
         con = domain.constellation
-        propagate, el, tle_names = _domain_propagator(domain, path, epoch, j2, device)
+        flown_domains.append(domain)
+        tle_lines += lines
         domain_labels = [
             f"{path} satellite {j} (plane {j // con.sats_per_plane}, slot {j % con.sats_per_plane}"
             + (f", {name!r})" if name else ")")
@@ -205,7 +313,7 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
             DomainLayout(con.planes, con.sats_per_plane, con.phasing, con.pattern == "star", offset)
         )
         offset += con.n_sats
-    names = [d.name for d in cfg.scenario.domains.values()]
+    names = [d.name for d in flown_domains]
 
     def at_sample(sample: int, n: int) -> tuple[str, str]:
         step = f"sub-step {sample % sub} of " if sample % sub else ""
@@ -269,6 +377,7 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
         )
 
     _require_finite(link_rate, "the ISL/IDL rate in Mbps", on_link)
+    check_structure(list(cfg.scenario.domains), flown_domains, layouts, propagators, topo, feasible)
 
     return ContactPlan(
         epoch=epoch,
@@ -278,7 +387,11 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
         los_margin_km=cfg.geometry.los_margin_km,
         propagator=cfg.geometry.propagator,
         domain_names=names,
-        domains=list(cfg.scenario.domains.values()),
+        domains=flown_domains,
+        domain_propagators=[
+            "sgp4" if d.constellation.source == "tle" else cfg.geometry.propagator for d in flown_domains
+        ],
+        sat_tle=tle_lines,
         stations=stations,
         topology=topo,
         sat_elements=torch.as_tensor(np.concatenate(elements), device=device),

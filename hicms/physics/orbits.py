@@ -269,10 +269,13 @@ class TleSet:
     def __len__(self) -> int:
         return len(self.satrecs)
 
+    def epochs_jd(self) -> np.ndarray:
+        """Each element set's epoch as a Julian date [N]."""
+        return np.array([s.jdsatepoch + s.jdsatepochF for s in self.satrecs])
+
     def age_days(self, epoch: datetime) -> np.ndarray:
         """|epoch - each TLE's epoch| in days: how far sgp4 is asked to carry each TLE."""
-        jd = julian_date(epoch)
-        return np.abs(np.array([s.jdsatepoch + s.jdsatepochF for s in self.satrecs]) - jd)
+        return np.abs(self.epochs_jd() - julian_date(epoch))
 
     def positions_teme_km(self, epoch: datetime, times_s: np.ndarray) -> np.ndarray:
         """Positions [T, N, 3] at ``times_s`` seconds after ``epoch``; a failed propagation is an error."""
