@@ -122,7 +122,7 @@ def _coerce(hint: Any, value: Any, path: str) -> Any:
         return float(value)
     if hint is int:
         # a whole float is its integer (``3.0`` from a sweep's arithmetic or a YAML file); job identities
-        # rely on it (hicms.experiment._canonical)
+        # rely on it (hicms.experiment.identity._canonical)
         if isinstance(value, float) and value.is_integer():
             return int(value)
         if isinstance(value, bool) or not isinstance(value, int):

@@ -24,6 +24,7 @@ from scipy import stats
 from hicms import experiment
 from hicms.config import ConfigError, compose, env_setup, hydra_context, plan_config
 from hicms.experiment import experiment_config, experiment_names, job_identity, run_point
+from hicms.experiment import job as experiment_job
 from hicms.missions import mission_classes
 from hicms.paper_results import PAPER_ALGORITHMS, PAPER_EXPERIMENTS, SCALABILITY
 from hicms.report import main as report_main
@@ -150,7 +151,7 @@ def test_a_resumed_job_that_finished_is_not_run_again(tmp_path, monkeypatch):
     def no_evaluation(*args, **kwargs):
         raise RuntimeError("evaluated again")
 
-    monkeypatch.setattr(experiment, "evaluate", no_evaluation)
+    monkeypatch.setattr(experiment_job, "evaluate", no_evaluation)
     again = run_point(compose(overrides + ["train.resume=true"]), tmp_path, overrides + ["train.resume=true"])
     assert again == first
     with pytest.raises(RuntimeError, match="evaluated again"):  # other overrides: not the finished job
@@ -423,7 +424,7 @@ def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monk
     def no_evaluation(*args, **kwargs):
         raise RuntimeError("evaluated again")
 
-    monkeypatch.setattr(experiment, "evaluate", no_evaluation)
+    monkeypatch.setattr(experiment_job, "evaluate", no_evaluation)
     reuse = [f"train.reuse_from={archive}", "train.progress=true"]  # neither changes the result
     overrides = ["+experiment=battery", *point, *reuse]
     taken = run_point(compose(overrides), tmp_path / "job", overrides)
@@ -557,8 +558,8 @@ def test_sweeps_of_two_machines_merge_into_one_archive(tiny_runs, tmp_path, monk
     def ran(*args, **kwargs):
         raise RuntimeError("ran again")
 
-    monkeypatch.setattr(experiment, "train", ran)
-    monkeypatch.setattr(experiment, "evaluate", ran)
+    monkeypatch.setattr(experiment_job, "train", ran)
+    monkeypatch.setattr(experiment_job, "evaluate", ran)
     sweep = [*SGL_SWEEP, "seed=0,1", *TINY]
     assert experiment.pending_jobs(archive, ["sgl_rate"], sweep)["sgl_rate"] == (4, [])
     sources = set()

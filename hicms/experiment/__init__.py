@@ -1,0 +1,62 @@
+"""One point of a paper experiment: the job that Hydra multirun sweeps (conf/experiment/*.yaml).
+
+Learned algorithms train (the job's folder is the run folder) and are evaluated; rule-based ones are
+evaluated. Either way the job leaves ``result.json`` in its folder: the evaluation, the training history (MCR
+per episode) for learned algorithms, the job's overrides, the experiment and ``status: ok``; a job that fails
+leaves ``status: failed`` with the error, then re-raises so that Hydra reports it too. ``python -m
+hicms.report`` reads these files.
+
+    python -m hicms.experiment +experiment=sgl_rate                      # the whole sweep, basic launcher
+    python -m hicms.experiment +experiment=sgl_rate hydra/launcher=joblib hydra.launcher.n_jobs=2
+    python -m hicms.experiment +experiment=sgl_rate train.episodes=8 sgl.fixed_rate_mbps=20,60,120 seed=0,1
+"""
+
+from __future__ import annotations
+
+from hicms.experiment.identity import (
+    IDENTITY_DEFAULTS,
+    NOT_IDENTITY,
+    effective_eval_seed,
+    job_identity,
+    tle_digests,
+)
+from hicms.experiment.job import code_commit, run_point, running_code
+from hicms.experiment.reuse import finished_result, pending_jobs, reusable_result
+from hicms.experiment.spec import (
+    DOMAIN_METRICS,
+    EPISODE_METRICS,
+    EPISODE_X,
+    RESULT_FILE,
+    ExperimentConfig,
+    check_metric,
+    experiment_config,
+    experiment_names,
+    metric_value,
+    point_of,
+    sweep_jobs,
+)
+
+__all__ = [
+    "DOMAIN_METRICS",
+    "EPISODE_METRICS",
+    "EPISODE_X",
+    "IDENTITY_DEFAULTS",
+    "NOT_IDENTITY",
+    "RESULT_FILE",
+    "ExperimentConfig",
+    "check_metric",
+    "code_commit",
+    "effective_eval_seed",
+    "experiment_config",
+    "experiment_names",
+    "finished_result",
+    "job_identity",
+    "metric_value",
+    "pending_jobs",
+    "point_of",
+    "reusable_result",
+    "run_point",
+    "running_code",
+    "sweep_jobs",
+    "tle_digests",
+]

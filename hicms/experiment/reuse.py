@@ -1,0 +1,93 @@
+"""Finished results and their reuse: a result is finished when its status is ok and its identity the job's; an
+archive (``python -m hicms.report --archive``) is indexed by identity once per process."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
+
+from hicms.config import (
+    hydra_context,
+)
+from hicms.experiment.identity import job_identity
+from hicms.experiment.spec import RESULT_FILE, sweep_jobs
+
+
+def _identity_of(result_path: Path, record: dict[str, Any]) -> str | None:
+    """A result's job identity: recorded, or from the job's saved .hydra/config.yaml (older results)."""
+    if record.get("identity"):
+        return str(record["identity"])
+    config = result_path.parent / ".hydra" / "config.yaml"
+    try:
+        return job_identity(OmegaConf.load(config)) if config.is_file() else None
+    except Exception:  # an unreadable config identifies nothing
+        return None
+
+
+def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
+    """The result at ``result_path`` when it finished (status ok) as a job of ``identity``, else None."""
+    try:
+        record = json.loads(result_path.read_text())
+    except (OSError, ValueError):  # missing, unreadable, not text or not JSON: no finished result
+        return None
+    if not isinstance(record, dict) or record.get("status") != "ok":
+        return None
+    return record if _identity_of(result_path, record) == identity else None
+
+
+# a plain dict, not functools.lru_cache: the joblib launcher pickles the task of ``python -m hicms.experiment``
+# by value, and a cache wrapper would be pickled by reference to ``__main__``, which its workers cannot resolve
+_ARCHIVE_INDEXES: dict[Path, dict[str, Path]] = {}
+
+
+def _archive_index(folder: Path) -> dict[str, Path]:
+    """Identity -> path of every finished result under ``folder`` (the first in path order), read once per
+    process: a sweep's jobs all look up the same archive, and identifying a result without a recorded
+    identity means hashing its saved config (about 1.4 s for the ~100 results of docs/runs)."""
+    if folder in _ARCHIVE_INDEXES:
+        return _ARCHIVE_INDEXES[folder]
+    index: dict[str, Path] = {}
+    for path in sorted(folder.rglob(RESULT_FILE)):
+        try:
+            record = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(record, dict) and record.get("status") == "ok":
+            identity = _identity_of(path, record)
+            if identity is not None:
+                index.setdefault(identity, path)
+    _ARCHIVE_INDEXES[folder] = index
+    return index
+
+
+def reusable_result(folder: str | Path, identity: str) -> tuple[dict[str, Any], Path] | None:
+    """A finished result of ``identity`` anywhere under ``folder`` (the first in path order), and its path;
+    the folder is indexed once per process (an archive does not change during a sweep), and a hit is read
+    and checked again."""
+    path = _archive_index(Path(folder).resolve()).get(identity)
+    record = None if path is None else finished_result(path, identity)
+    return None if record is None else (record, path)
+
+
+def pending_jobs(
+    archive: str | Path, names: list[str], overrides: list[str] | tuple[str, ...] = ()
+) -> dict[str, tuple[int, list[list[str]]]]:
+    """For each experiment, its number of jobs and those of them without a finished result of their identity
+    under ``archive``: what a sweep with ``train.reuse_from=ARCHIVE`` would still run."""
+    from hydra import compose as hydra_compose
+
+    index = _archive_index(Path(archive).resolve())
+    plans = {name: sweep_jobs(name, overrides) for name in names}
+    out = {}
+    with hydra_context():
+        for name, jobs in plans.items():
+            missing = [
+                job
+                for job in jobs
+                if job_identity(hydra_compose(config_name="config", overrides=job)) not in index
+            ]
+            out[name] = (len(jobs), missing)
+    return out
