@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hicms import export
 from hicms.config import ConfigError, compose, plan_config
-from hicms.export import read_ion, verified_manifest, write_ion, write_npz
+from hicms.network import export
 from hicms.network.contact_plan import build_contact_plan
+from hicms.network.export import read_ion, verified_manifest, write_ion, write_npz
 
 C_KM_S = 299792.458
 BYTES_PER_MBPS = 125_000.0

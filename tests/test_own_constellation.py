@@ -159,7 +159,7 @@ def test_a_low_share_of_feasible_isls_is_warned_of():
 
 
 def test_the_shipped_tle_scenario_builds_flies_at_its_tles_epoch_and_exports_its_lines(tmp_path):
-    from hicms.export import NPZ_NAME, export_plan
+    from hicms.network.export import NPZ_NAME, export_plan
 
     plan = build_contact_plan(plan_config(compose(["scenario=k3_iridium_tle", "time.n_slots=8"])))
     assert plan.epoch.isoformat() == "2026-11-19T22:41:00+00:00"
