@@ -14,7 +14,7 @@ import torch
 
 from hicms.config import compose, plan_config
 from hicms.network.contact_plan import build_contact_plan
-from hicms.network.topology import KIND_IDL, KIND_INTER_PLANE, KIND_INTRA_PLANE
+from hicms.network.topology import KIND_IDL, KIND_INTER_PLANE, KIND_INTRA_PLANE, match_by_proximity
 
 SCENARIOS = {
     **{
@@ -189,3 +189,30 @@ def test_link_states_are_consistent(plan):
         half_theta_max = np.arccos((6378.137 + plan.los_margin_km) / (6378.137 + con.altitude_km))
         visible = 2.0 * np.pi / con.sats_per_plane <= 2.0 * half_theta_max
         assert (feasible[:, edges] == visible).all()
+
+
+def nearest_free_pair_n_times(pos_a: torch.Tensor, pos_b: torch.Tensor) -> torch.Tensor:
+    """The matching by its definition: n times, the nearest pair of free ends (argmin: the first on a tie)."""
+    n = pos_a.shape[0]
+    dist = torch.cdist(pos_a, pos_b)
+    partner = torch.full((n,), -1, dtype=torch.long)
+    for _ in range(n):
+        i, j = divmod(int(torch.argmin(dist)), n)
+        partner[i] = j
+        dist[i, :] = torch.inf
+        dist[:, j] = torch.inf
+    return partner
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_idl_matching_equals_its_definition_ties_included(seed):
+    gen = torch.Generator().manual_seed(seed)
+    n = 40
+    pos_a = torch.randn(n, 3, generator=gen, dtype=torch.float64) * 7000.0
+    # half of b on a coarse grid, so that equal distances (ties) occur
+    pos_b = torch.randn(n, 3, generator=gen, dtype=torch.float64) * 7000.0
+    pos_b[: n // 2] = torch.round(pos_b[: n // 2] / 5000.0) * 5000.0
+    pos_a[: n // 4] = torch.round(pos_a[: n // 4] / 5000.0) * 5000.0
+    got = match_by_proximity(pos_a, pos_b)
+    assert torch.equal(got, nearest_free_pair_n_times(pos_a, pos_b))
+    assert sorted(got.tolist()) == list(range(n))

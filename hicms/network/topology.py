@@ -90,18 +90,24 @@ def auxiliary_domains(names: list[str], explicit_pairs: list[list[str]] | None) 
 def match_by_proximity(pos_a: torch.Tensor, pos_b: torch.Tensor) -> torch.Tensor:
     """One-to-one matching of two equal-sized sets [n, 3]: nearest pair first, never repeating a partner.
 
-    Returns ``partner[i]``, the index into ``pos_b`` matched with ``pos_a[i]``.
+    Returns ``partner[i]``, the index into ``pos_b`` matched with ``pos_a[i]``. The pairs are visited once in
+    order of distance (ties in row-major order), each taken when both ends are free: the same matching as
+    taking the nearest free pair n times, in O(n^2 log n) rather than O(n^3) (n is the CS count: tens in the
+    paper's scenarios, thousands in a mega-constellation's).
     """
     n = pos_a.shape[0]
-    dist = torch.cdist(pos_a, pos_b)
-    partner = torch.full((n,), -1, dtype=torch.long)
-    for _ in range(n):  # n is the CS count (tens): a set-up loop, not the hot path
-        flat = int(torch.argmin(dist))
+    order = torch.argsort(torch.cdist(pos_a, pos_b).reshape(-1), stable=True).tolist()
+    partner = [-1] * n
+    taken = [False] * n
+    matched = 0
+    for flat in order:  # a set-up loop over pairs, stopping at the n-th match
         i, j = divmod(flat, n)
-        partner[i] = j
-        dist[i, :] = torch.inf
-        dist[:, j] = torch.inf
-    return partner
+        if partner[i] < 0 and not taken[j]:
+            partner[i], taken[j] = j, True
+            matched += 1
+            if matched == n:
+                break
+    return torch.tensor(partner, dtype=torch.long)
 
 
 @dataclass
