@@ -81,6 +81,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout)
     path = resolve_data_path(args.tle_file)
+    if not path.is_file():
+        raise ConfigError(
+            f"{args.tle_file}: no such file (looked for in the working directory and in {DATA_DIR})"
+        )
     tles = read_tle_file(path)
     keys = {"planes": args.planes, "sats_per_plane": args.sats_per_plane, "pattern": args.pattern}
     given = {k: v for k, v in keys.items() if v is not None}

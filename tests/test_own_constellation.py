@@ -296,3 +296,15 @@ def test_one_plane_is_refused_for_a_file_of_six_and_an_equatorial_walker_checks_
     assert walker_findings(ring, star=False) == []
     polar = WalkerPattern(planes=2, sats_per_plane=10, phasing=1, altitude_km=800.0, inclination_deg=90.0)
     assert walker_findings(polar, star=False) == []
+
+
+def test_the_tle_command_names_a_missing_file_and_a_bad_epoch(tmp_path, capsys):
+    from hicms.tle import main
+
+    assert main([str(tmp_path / "none.tle")]) == 2
+    assert (
+        f"{tmp_path / 'none.tle'}: no such file (looked for in the working directory and in"
+        in capsys.readouterr().err
+    )
+    assert main([str(IRIDIUM), "--epoch", "2026-13-01"]) == 2
+    assert "--epoch='2026-13-01': not an ISO 8601 date-time" in capsys.readouterr().err
