@@ -159,11 +159,12 @@ class ConstellationConfig:
     eccentricity: float = 0.0
     arg_perigee_deg: float = 0.0
     tle_file: str | None = None
-    # a TLE domain's shell: satellites this close to the median mean altitude and inclination
+    # a TLE domain's shell: the densest band of mean altitude this wide either side, and this close to its
+    # median inclination
     shell_tolerance_km: float = 10.0
     shell_tolerance_deg: float = 3.0
-    # a TLE this many days from the scenario epoch is warned of, past max_age_days refused (sgp4 drifts by
-    # about a km a day in LEO)
+    # a TLE this many days from the scenario epoch is warned of, past max_age_days left out (a file with none
+    # left is refused; sgp4 drifts by about a km a day in LEO)
     stale_days: float = 14.0
     max_age_days: float = 365.0
 

@@ -2,9 +2,11 @@
 
     python -m hicms.tle iridium-NEXT.txt --like d1 --write myconf/domain/iridium.yaml
 
-prints the planes, the pattern and every satellite left out (with its reason), at the scenario epoch (the TLEs'
-own unless ``--epoch`` names another), and with ``--write`` writes a domain file: the TLE keys of
-conf/domain/tle_template.yaml, the name, mission type and missions of the stock domain ``--like``. The file
+prints the planes, the pattern and every satellite left out (with its reason), at this file's TLE epoch unless
+``--epoch`` names another (a scenario of several TLE files starts at the latest of their epochs), and with
+``--write`` writes a domain file: ``source: tle``, the file, the keys given here (planes, sats per plane,
+pattern; conf/domain/tle_template.yaml lists all), and the name, mission type and missions of the stock domain
+``--like``. The file
 is used by swapping it in: ``--config-dir myconf domain@scenario.domains.D1=iridium scenario.name=...``
 (docs/own_constellation.md).
 """
@@ -31,7 +33,7 @@ from hicms.config import (
     resolve_data_path,
 )
 from hicms.network.constellation import organise_tles
-from hicms.network.contact_plan import check_tle_age, tle_epoch
+from hicms.network.contact_plan import tle_epoch, warn_stale_tles
 from hicms.physics.orbits import TleSet, read_tle_file
 from hicms.physics.time import parse_epoch_utc
 
@@ -94,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     epoch = parse_epoch_utc(args.epoch) if args.epoch else tle_epoch({"file": tles})
     print(f"{path}: {len(tles)} TLEs, organised at {epoch.isoformat().replace('+00:00', 'Z')}")
     grid = organise_tles(tles, epoch, str(path), **keys, max_age_days=con.max_age_days, list_left_out=True)
-    check_tle_age(TleSet(grid.tles), epoch, str(path), con.stale_days, con.max_age_days)
+    warn_stale_tles(TleSet(grid.tles), epoch, str(path), con.stale_days)
     for p, raan in enumerate(grid.plane_raan_deg):
         names = [n for n, _, _ in grid.tles[p * grid.sats_per_plane : (p + 1) * grid.sats_per_plane]]
         print(f"plane {p} (RAAN {raan:.1f} deg): {', '.join(names)}")

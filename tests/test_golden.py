@@ -137,7 +137,7 @@ def test_two_training_rounds_match_their_golden_summary(golden, tmp_path):
         name: (got[name], want[name])
         for name in want
         if not all(
-            math.isclose(a, b, rel_tol=TRAINING_RTOL, abs_tol=1e-9)
+            math.isclose(a, b, rel_tol=TRAINING_RTOL, abs_tol=0.0)
             for a, b in zip(got[name], want[name], strict=True)
         )
     }

@@ -170,8 +170,9 @@ def test_an_empty_tle_file_is_named(tmp_path):
 
 
 def test_an_epoch_far_from_the_tles_names_epoch_file_satellite_and_sgp4_error():
-    # past the age limit the plan is refused before sgp4 runs (tests/test_bad_input.py); without the limit,
-    # the satellites sgp4 cannot carry are left out, and the plan that cannot be built without them names them
+    # past the age limit every satellite is left out and the plan refused (tests/test_bad_input.py); without
+    # the limit, the satellites sgp4 cannot carry are left out, and the plan that cannot be built without them
+    # names them
     no_limit = "scenario.domains.D4.constellation.max_age_days=1e9"
     message = plan_error(["scenario=k4_gps_tle", "scenario.epoch_utc=1990-01-01T00:00:00Z", no_limit])
     assert message.startswith(

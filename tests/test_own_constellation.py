@@ -245,7 +245,9 @@ def test_the_three_commands_of_the_doc_take_a_celestrak_file_to_an_evaluated_sce
         and "left out: 13 off the shell, 1 spare" in outputs[0]
     )
     assert (tmp_path / "myconf" / "domain" / "iridium.yaml").is_file()
-    assert "k3_iridium: 138 satellites" in outputs[1]
+    assert "k3_iridium: 138 satellites, 10 stations, 337 links, 216 slots of 100 s" in outputs[1]
+    # the evaluation line the doc shows
+    assert "cgr on k3_iridium (common), 2 episodes: completed 17058.5 +- 2052.1, MCR 0.9950" in outputs[2]
     result = json.loads((tmp_path / "out" / "cgr.json").read_text())
     assert (
         result["scenario"] == "k3_iridium" and result["mean"]["completed"] > 0.9 * result["mean"]["generated"]

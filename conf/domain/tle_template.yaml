@@ -17,11 +17,12 @@ constellation:
   sats_per_plane: null
   # delta or star; null = detected from the spread of the planes' RAANs (a star has no ISLs across its seam)
   pattern: null
-  # the operational shell: satellites within these of the median mean altitude and inclination; the others
-  # (parking orbits, orbit raising, de-orbiting) are left out and listed in the log
+  # the operational shell: the densest band of mean altitude this wide either side, and this close to its
+  # median inclination; the others (parking orbits, orbit raising, de-orbiting) are left out and listed
   shell_tolerance_km: 10.0
   shell_tolerance_deg: 3.0
-  # a TLE this many days from the scenario epoch is warned of, past max_age_days refused
+  # a TLE this many days from the scenario epoch is warned of, past max_age_days left out (a file with none
+  # left is refused)
   stale_days: 14.0
   max_age_days: 365.0
 missions:

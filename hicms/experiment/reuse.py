@@ -38,8 +38,7 @@ def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
     return record if _identity_of(result_path, record) == identity else None
 
 
-# a plain dict, not functools.lru_cache: the joblib launcher pickles the task of ``python -m hicms.experiment``
-# by value, and a cache wrapper would be pickled by reference to ``__main__``, which its workers cannot resolve
+# one index per archive folder and process: a launcher's worker process builds its own
 _ARCHIVE_INDEXES: dict[Path, dict[str, Path]] = {}
 
 

@@ -6,8 +6,8 @@ and decayed ones among them. The +Grid of the paper needs planes of equal size, 
 RAAN order. The rules (docs/own_constellation.md):
 
 1. a satellite sgp4 cannot carry to the scenario epoch is left out (decayed, or its TLE too old);
-2. the shell: satellites within ``shell_tolerance_km`` of the median mean altitude and ``shell_tolerance_deg``
-   of the median inclination; the others (spares in parking orbits, satellites being raised, lowered or
+2. the shell: the densest band of ``shell_tolerance_km`` either side in mean altitude, within
+   ``shell_tolerance_deg`` of that band's median inclination; the others (spares in parking orbits, satellites being raised, lowered or
    de-orbited) are left out;
 3. planes: RAANs sorted round the circle are cut at the ``planes`` largest gaps; with no count given, at the
    count whose smallest cut gap most exceeds the next gap (the planes stand out from the spread within them);
@@ -370,8 +370,10 @@ def organise_tles(
         left_out=left,
     )
     reasons = {
+        "its TLE is": ("too old",) * 2,
         "sgp4 cannot": ("not carried by sgp4",) * 2,
         "off the shell": ("off the shell",) * 2,
+        "between planes": ("between planes",) * 2,
         "a spare": ("spare", "spares"),
     }
     counts_by = {}

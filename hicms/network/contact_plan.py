@@ -101,7 +101,8 @@ def read_scenario_tles(cfg: PlanConfig) -> dict[str, list[tuple[str, str, str]]]
 
 
 def tle_epoch(tles: dict[str, list[tuple[str, str, str]]]) -> datetime:
-    """The TLEs' epoch: the latest element set's, floored to the minute (every TLE is carried forward)."""
+    """The TLEs' epoch: the latest element set's, floored to the minute (so every TLE but the latest, carried
+    back by under a minute, is carried forward)."""
     latest = max(TleSet(t).epochs_jd().max() for t in tles.values())
     return parse_epoch_utc(iso_utc(latest)).replace(second=0, microsecond=0)
 
@@ -151,7 +152,7 @@ def _domain_propagator(
             shell_tolerance_deg=con.shell_tolerance_deg,
             max_age_days=con.max_age_days,
         )
-        check_tle_age(TleSet(grid.tles), epoch, at_epoch, con.stale_days, con.max_age_days)
+        warn_stale_tles(TleSet(grid.tles), epoch, at_epoch, con.stale_days)
         tle_set = TleSet(grid.tles)
         flown = replace(
             domain,
@@ -189,22 +190,18 @@ def _domain_propagator(
     return walker, elements, [""] * con.n_sats, flown, [""] * con.n_sats
 
 
-def check_tle_age(tle_set: TleSet, epoch, where: str, stale_days: float, max_days: float) -> None:
-    """Warn of a TLE carried past ``stale_days`` from its epoch, refuse one past ``max_days`` (sgp4's accuracy
-    degrades by about a km a day in LEO)."""
+def warn_stale_tles(tle_set: TleSet, epoch, where: str, stale_days: float) -> None:
+    """Warn of a TLE flown more than ``stale_days`` from its epoch (sgp4's accuracy degrades by about a km a day
+    in LEO); one past ``max_age_days`` was left out when the file was organised."""
     ages = tle_set.age_days(epoch)
     worst = int(np.argmax(ages))
-    what = f"{where}: {tle_set.names[worst]!r} is {ages[worst]:.0f} days from its TLE epoch"
-    if ages[worst] > max_days:
-        raise ConfigError(
-            f"{what}: more than max_age_days={max_days:g}; set scenario.epoch_utc near the TLEs' epochs "
-            "(or null: the TLEs' own; +scenario.epoch_utc where the scenario file lacks it)"
-        )
     if ages[worst] > stale_days:
         log.warning(
-            "%s, past stale_days=%g (sgp4 is accurate for days to weeks; set scenario.epoch_utc near the TLEs' "
-            "epochs, or null: the TLEs' own)",
-            what,
+            "%s: %r is %.0f days from its TLE epoch, past stale_days=%g (sgp4 is accurate for days to weeks; set "
+            "scenario.epoch_utc near the TLEs' epochs, or null: the TLEs' own)",
+            where,
+            tle_set.names[worst],
+            ages[worst],
             stale_days,
         )
 
