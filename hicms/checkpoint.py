@@ -11,7 +11,6 @@ that ``eval.allow_changed`` names (cross-evaluation), recording each change in i
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import Any
 
@@ -71,15 +70,14 @@ def run_identity(cfg: Any) -> dict[str, Any]:
     """What decides a training's result, as dotted keys: the resolved configuration less ``NOT_TRAINING``, each
     input file by the sha256 of its contents (``<key>:sha256``, so a byte-identical copy elsewhere is the same
     input) and the code's results version (``code.results_version``)."""
-    from hicms.config import resolve_data_path
+    from hicms.config import file_digest
 
     flat = flatten(OmegaConf.to_container(cfg, resolve=True))
     flat = {k: v for k, v in flat.items() if not _under(k, NOT_TRAINING)}
     for key, value in list(flat.items()):
         if key.rsplit(".", 1)[-1] in _FILE_KEYS and isinstance(value, str):
-            path = resolve_data_path(value)
             del flat[key]
-            flat[key + DIGEST] = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+            flat[key + DIGEST] = file_digest(value)
     flat["code.results_version"] = RESULTS_VERSION
     return flat
 

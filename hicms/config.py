@@ -7,6 +7,7 @@ fails before any work starts with an error that names the key path and the value
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import types
 import typing
@@ -38,6 +39,13 @@ def resolve_data_path(name: str) -> Path:
     if path.is_absolute() or path.exists():
         return path
     return DATA_DIR / path
+
+
+def file_digest(name: str) -> str | None:
+    """The SHA-256 of an input file's contents (found as ``resolve_data_path`` finds it), None when there is no
+    such file (the step that reads it names it): identities hold a file by its contents, not its path."""
+    path = resolve_data_path(name)
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
 
 
 def require(ok: bool, path: str, value: Any, why: str) -> None:

@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         check_epoch("--epoch", args.epoch)
     epoch = parse_epoch_utc(args.epoch) if args.epoch else tle_epoch({"file": tles})
     print(f"{path}: {len(tles)} TLEs, organised at {epoch.isoformat().replace('+00:00', 'Z')}")
-    grid = organise_tles(tles, epoch, str(path), **keys, max_age_days=con.max_age_days, list_left_out=True)
+    grid = organise_tles(tles, epoch, str(path), con, list_left_out=True)
     warn_stale_tles(TleSet(grid.tles), epoch, str(path), con.stale_days)
     for p, raan in enumerate(grid.plane_raan_deg):
         names = [n for n, _, _ in grid.tles[p * grid.sats_per_plane : (p + 1) * grid.sats_per_plane]]

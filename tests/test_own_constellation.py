@@ -17,7 +17,7 @@ import pytest
 import torch
 from sgp4.api import Satrec
 
-from hicms.config import DATA_DIR, ConfigError, compose, plan_config
+from hicms.config import DATA_DIR, ConfigError, ConstellationConfig, compose, plan_config
 from hicms.network.constellation import grid_findings, orbit_angles, organise_tles, thin_plane
 from hicms.network.contact_plan import build_contact_plan, tle_epoch
 from hicms.physics.orbits import WalkerPattern, propagate_elements, read_tle_file
@@ -27,6 +27,10 @@ REPO = Path(__file__).resolve().parent.parent
 IRIDIUM = DATA_DIR / "tle" / "iridium_next.tle"
 # the sample's operational satellites off the shell (in-orbit spares and satellites being lowered), by name
 OFF_SHELL = {115, 124, 161, 162, 169, 170, 174, 175, 176, 177, 178, 179, 181}
+
+
+def tle_domain(**keys) -> ConstellationConfig:
+    return ConstellationConfig(source="tle", tle_file="sample.tle", **keys)
 
 
 @pytest.fixture(scope="module")
@@ -98,11 +102,11 @@ def test_the_gps_sample_is_a_delta_and_a_plane_count_that_merges_planes_is_refus
     grid = organise_tles(tles, epoch, "gps")
     assert (grid.planes, grid.sats_per_plane, grid.pattern, grid.left_out) == (6, 4, "delta", [])
     with pytest.raises(ConfigError, match=r"^gps: planes=3 puts satellites up to .* not one orbital plane "):
-        organise_tles(tles, epoch, "gps", planes=3, sats_per_plane=4)
+        organise_tles(tles, epoch, "gps", tle_domain(planes=3, sats_per_plane=4))
     with pytest.raises(
         ConfigError, match=r"fewer than sats_per_plane=5 \(plane sizes: \[4, 4, 4, 4, 4, 4\]\)"
     ):
-        organise_tles(tles, epoch, "gps", sats_per_plane=5)
+        organise_tles(tles, epoch, "gps", tle_domain(sats_per_plane=5))
 
 
 def walker_findings(pattern: WalkerPattern, star: bool, order: np.ndarray | None = None):
@@ -278,7 +282,7 @@ def test_a_satellite_between_planes_and_a_stale_tle_are_left_out_and_the_grid_st
     stale = edited(
         tles, k, "99991", line1={19: "24323.92900000"}
     )  # two years (one of them a leap year) before the others
-    grid = organise_tles([*tles, between, stale], epoch, "edited", max_age_days=365)
+    grid = organise_tles([*tles, between, stale], epoch, "edited", tle_domain(max_age_days=365))
     assert grid.tles == base.tles
     why = {o.catalogue: o.why for o in grid.left_out}
     assert (
@@ -293,7 +297,7 @@ def test_one_plane_is_refused_for_a_file_of_six_and_an_equatorial_walker_checks_
     with pytest.raises(
         ConfigError, match=r"^gps: planes=1 puts satellites up to .* \(the RAANs form 6 planes\)"
     ):
-        organise_tles(tles, tle_epoch({"D4": tles}), "gps", planes=1)
+        organise_tles(tles, tle_epoch({"D4": tles}), "gps", tle_domain(planes=1))
     ring = WalkerPattern(planes=1, sats_per_plane=12, phasing=0, altitude_km=35786.0, inclination_deg=0.0)
     assert walker_findings(ring, star=False) == []
     polar = WalkerPattern(planes=2, sats_per_plane=10, phasing=1, altitude_km=800.0, inclination_deg=90.0)

@@ -154,7 +154,6 @@ def tiny_plan(
         n_slots=n_slots,
         elevation_mask_deg=10.0,
         los_margin_km=80.0,
-        propagator="kepler",
         domain_names=["D1", "D2"],
         domains=domains,
         domain_propagators=["kepler", "kepler"],

@@ -9,10 +9,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from hicms.config import (
-    integer_key,
-    resolve_data_path,
-)
+from hicms.config import file_digest, integer_key
 from hicms.experiment.spec import ExperimentConfig
 from hicms.version import RESULTS_VERSION
 
@@ -67,8 +64,7 @@ def tle_digests(cfg: Any) -> dict[str, str | None]:
     for key, domain in (OmegaConf.select(cfg, "scenario.domains", default=None) or {}).items():
         con = domain.get("constellation") or {}
         if con.get("source") == "tle" and con.get("tle_file"):
-            path = resolve_data_path(str(con.tle_file))
-            out[key] = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+            out[key] = file_digest(str(con.tle_file))
     return out
 
 

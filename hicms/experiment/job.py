@@ -13,9 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from hicms.algorithms import LEARNED
 from hicms.atomic import write_json
-from hicms.config import (
-    CONF_DIR,
-)
+from hicms.config import CONF_DIR
 from hicms.evaluate import evaluate
 from hicms.experiment.identity import effective_eval_seed, job_identity
 from hicms.experiment.reuse import finished_result, reusable_result

@@ -9,9 +9,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from hicms.config import (
-    hydra_context,
-)
+from hicms.config import hydra_context
 from hicms.experiment.identity import job_identity
 from hicms.experiment.spec import RESULT_FILE, sweep_jobs
 

@@ -8,15 +8,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from hicms.config import (
-    CONF_DIR,
-    build,
-    expand_sweep,
-    hydra_context,
-    integer_key,
-    require,
-    to_container,
-)
+from hicms.config import CONF_DIR, build, expand_sweep, hydra_context, integer_key, require, to_container
 from hicms.evaluate import EPISODE_FIELDS
 
 RESULT_FILE = "result.json"

@@ -33,7 +33,7 @@ import numpy as np
 import torch
 from sgp4.api import SatrecArray
 
-from hicms.config import ConfigError
+from hicms.config import ConfigError, ConstellationConfig
 from hicms.physics.constants import EARTH_RADIUS_KM
 from hicms.physics.orbits import TleSet, sgp4_error_text
 from hicms.physics.time import julian_date
@@ -172,17 +172,20 @@ def organise_tles(
     tles: list[tuple[str, str, str]],
     epoch: datetime,
     where: str,
-    planes: int | None = None,
-    sats_per_plane: int | None = None,
-    pattern: str | None = None,
-    shell_tolerance_km: float = 10.0,
-    shell_tolerance_deg: float = 3.0,
-    max_age_days: float = math.inf,
+    con: ConstellationConfig | None = None,
     list_left_out: bool = False,
 ) -> TleGrid:
-    """The +Grid of a TLE file at ``epoch`` (the module's rules); ``where`` names the file in messages. The
-    log says how many satellites were left out and why; each of them is listed at INFO with ``list_left_out``
-    (``python -m hicms.tle``), else at DEBUG."""
+    """The +Grid of a TLE file at ``epoch`` (the module's rules), under a TLE domain's settings ``con`` (its
+    plane count, satellites per plane, pattern, shell tolerances and age limit; the defaults when None);
+    ``where`` names the file in messages. The log says how many satellites were left out and why; each of
+    them is listed at INFO with ``list_left_out`` (``python -m hicms.tle``), else at DEBUG."""
+    con = con if con is not None else ConstellationConfig(source="tle")
+    planes, sats_per_plane, pattern = con.planes, con.sats_per_plane, con.pattern
+    shell_tolerance_km, shell_tolerance_deg, max_age_days = (
+        con.shell_tolerance_km,
+        con.shell_tolerance_deg,
+        con.max_age_days,
+    )
     tle_set = TleSet(tles)
     err, r, v = states_at(tle_set, epoch)
     ages = tle_set.age_days(epoch)

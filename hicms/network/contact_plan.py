@@ -39,7 +39,6 @@ class ContactPlan:
     n_slots: int
     elevation_mask_deg: float
     los_margin_km: float
-    propagator: str  # geometry.propagator: how Walker domains fly
     domain_names: list[str]
     domains: list[DomainConfig]  # as flown: a TLE domain's planes, sizes, pattern and phasing filled in
     domain_propagators: list[str]  # per domain: sgp4 (a TLE file) or the Walker propagator
@@ -141,19 +140,9 @@ def _domain_propagator(
     if con.source == "tle":
         where = _tle_file_key(path, domain)
         at_epoch = f"{where} at epoch {epoch.isoformat().replace('+00:00', 'Z')}"
-        grid = organise_tles(
-            tles,
-            epoch,
-            at_epoch,
-            planes=con.planes,
-            sats_per_plane=con.sats_per_plane,
-            pattern=con.pattern,
-            shell_tolerance_km=con.shell_tolerance_km,
-            shell_tolerance_deg=con.shell_tolerance_deg,
-            max_age_days=con.max_age_days,
-        )
-        warn_stale_tles(TleSet(grid.tles), epoch, at_epoch, con.stale_days)
+        grid = organise_tles(tles, epoch, at_epoch, con)
         tle_set = TleSet(grid.tles)
+        warn_stale_tles(tle_set, epoch, at_epoch, con.stale_days)
         flown = replace(
             domain,
             constellation=replace(
@@ -382,7 +371,6 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
         n_slots=n_slots,
         elevation_mask_deg=cfg.geometry.elevation_mask_deg,
         los_margin_km=cfg.geometry.los_margin_km,
-        propagator=cfg.geometry.propagator,
         domain_names=names,
         domains=flown_domains,
         domain_propagators=[
