@@ -31,7 +31,6 @@ from datetime import datetime
 
 import numpy as np
 import torch
-from sgp4.api import SatrecArray
 
 from hicms.config import ConfigError, ConstellationConfig
 from hicms.physics.constants import EARTH_RADIUS_KM
@@ -79,14 +78,6 @@ class TleGrid:
 
 def _wrap360(deg: np.ndarray) -> np.ndarray:
     return np.mod(deg, 360.0)
-
-
-def states_at(tle_set: TleSet, epoch: datetime) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """sgp4's error code [N], TEME position [N, 3] and velocity [N, 3] of every TLE at ``epoch``."""
-    jd = julian_date(epoch)
-    whole = np.array([math.floor(jd)])
-    err, r, v = SatrecArray(tle_set.satrecs).sgp4(whole, np.array([jd - whole[0]]))
-    return err[:, 0], r[:, 0], v[:, 0]
 
 
 def orbit_angles(r: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -187,7 +178,7 @@ def organise_tles(
         con.max_age_days,
     )
     tle_set = TleSet(tles)
-    err, r, v = states_at(tle_set, epoch)
+    err, r, v = tle_set.states_at(epoch)
     ages = tle_set.age_days(epoch)
     left: list[LeftOut] = []
     names = [name for name, _, _ in tles]
@@ -424,6 +415,10 @@ def grid_findings(
     ISLs over the cycle. ``pos0``/``pos1`` are its satellites' inertial positions [N, 3] at two close times,
     ``isl_kind`` [E] and ``isl_feasible`` [T, E] its ISLs' kinds and states."""
     found: list[StructureFinding] = []
+
+    def note(problem: str, fatal: bool) -> None:
+        found.append(StructureFinding(name, problem, fatal))
+
     r0, r1 = pos0.double().cpu().numpy(), pos1.double().cpu().numpy()
     inc, raan, u = orbit_angles(r0, r1 - r0)
     u = u.reshape(planes, sats_per_plane)
@@ -438,40 +433,31 @@ def grid_findings(
         wide = np.flatnonzero(spread > limit)
         if wide.size:
             p = int(wide[0])
-            found.append(
-                StructureFinding(
-                    name,
-                    f"plane {p}'s satellites spread over {spread[p]:.1f} deg of RAAN (more than {limit:.1f}): "
-                    "not one orbital plane",
-                    True,
-                )
+            note(
+                f"plane {p}'s satellites spread over {spread[p]:.1f} deg of RAAN (more than {limit:.1f}): "
+                "not one orbital plane",
+                True,
             )
     if sats_per_plane >= 3:
         winding = _wrap360(np.roll(u, -1, axis=1) - u).sum(axis=1) / 360.0
         bad = np.flatnonzero(np.abs(winding - 1.0) > 1e-6)
         if bad.size:
             p = int(bad[0])
-            found.append(
-                StructureFinding(
-                    name,
-                    f"plane {p}'s satellites are not in orbital order: going from slot to slot goes "
-                    f"{winding[p]:.0f} times round the orbit (intra-plane ISLs join satellites that are not "
-                    "neighbours)",
-                    True,
-                )
+            note(
+                f"plane {p}'s satellites are not in orbital order: going from slot to slot goes "
+                f"{winding[p]:.0f} times round the orbit (intra-plane ISLs join satellites that are not "
+                "neighbours)",
+                True,
             )
     if planes >= 3 and has_raan:
-        plane_raan = np.array([circular_mean_deg(raan.reshape(planes, -1)[p]) for p in range(planes)])
+        plane_raan = centre
         steps = (np.diff(plane_raan) + 180.0) % 360.0 - 180.0
         if not (np.all(steps > 0) or np.all(steps < 0)) or np.abs(steps).sum() >= 360.0:
-            found.append(
-                StructureFinding(
-                    name,
-                    "planes are not in RAAN order (plane RAANs "
-                    + ", ".join(f"{x:.1f}" for x in plane_raan)
-                    + " deg): inter-plane ISLs join planes that are not neighbours",
-                    True,
-                )
+            note(
+                "planes are not in RAAN order (plane RAANs "
+                + ", ".join(f"{x:.1f}" for x in plane_raan)
+                + " deg): inter-plane ISLs join planes that are not neighbours",
+                True,
             )
         else:
             seam = 360.0 - float(np.abs(steps).sum())
@@ -479,14 +465,11 @@ def grid_findings(
             looks_star = seam > STAR_GAP_RATIO * typical
             if looks_star != star:
                 built = "no ISLs across it" if star else "ISLs across it"
-                found.append(
-                    StructureFinding(
-                        name,
-                        f"pattern is {'star' if star else 'delta'}, but the seam between the last and the first "
-                        f"plane spans {seam:.1f} deg against {typical:.1f} deg between the others (a "
-                        f"{'star' if looks_star else 'delta'}); the +Grid has {built}",
-                        False,
-                    )
+                note(
+                    f"pattern is {'star' if star else 'delta'}, but the seam between the last and the first "
+                    f"plane spans {seam:.1f} deg against {typical:.1f} deg between the others (a "
+                    f"{'star' if looks_star else 'delta'}); the +Grid has {built}",
+                    False,
                 )
     if isl_feasible.numel():
         share = float(isl_feasible.double().mean())
@@ -496,12 +479,9 @@ def grid_findings(
                 for k, what in ((0, "intra-plane"), (1, "inter-plane"))
                 if bool((isl_kind == k).any())
             )
-            found.append(
-                StructureFinding(
-                    name,
-                    f"only {share:.0%} of its ISL-slots are feasible ({kinds}; below "
-                    f"{MIN_FEASIBLE_ISL_SHARE:.0%}): neighbours in the +Grid are often out of each other's sight",
-                    False,
-                )
+            note(
+                f"only {share:.0%} of its ISL-slots are feasible ({kinds}; below "
+                f"{MIN_FEASIBLE_ISL_SHARE:.0%}): neighbours in the +Grid are often out of each other's sight",
+                False,
             )
     return found

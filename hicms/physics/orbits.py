@@ -277,6 +277,12 @@ class TleSet:
         """|epoch - each TLE's epoch| in days: how far sgp4 is asked to carry each TLE."""
         return np.abs(self.epochs_jd() - julian_date(epoch))
 
+    def states_at(self, epoch: datetime) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """sgp4's error code [N], TEME position [N, 3] and velocity [N, 3] of every TLE at ``epoch``."""
+        jd0 = julian_date(epoch)
+        err, r, v = self._array.sgp4(np.array([math.floor(jd0)]), np.array([jd0 - math.floor(jd0)]))
+        return err[:, 0], r[:, 0], v[:, 0]
+
     def positions_teme_km(self, epoch: datetime, times_s: np.ndarray) -> np.ndarray:
         """Positions [T, N, 3] at ``times_s`` seconds after ``epoch``; a failed propagation is an error."""
         jd0 = julian_date(epoch)
