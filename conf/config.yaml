@@ -116,15 +116,17 @@ env:
   # individual (the paper: each agent's Pr - Pe) or team (every agent: the scenario's delivered minus rejected
   # volume per satellite, beyond the paper)
   reward: individual
-  # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md, "Rewards"): unconditional (an origin is credited
-  # whenever anyone downlinks a mission it originated), none (the paper's same-slot X~ under one hop per
-  # slot: always 0), same_slot (a downlinking relay sends on in the same slot what it accepted; the sender is
-  # credited under the paper's conditions) or store_forward (a later downlink by the chosen relay, under the
-  # paper's conditions, is credited to the relay decision that earned it)
-  relay_credit: unconditional
-  # when the TMS may choose an auxiliary domain (hierarchical only): always (whenever its IDL is feasible) or
-  # no_station (only while the CS has no station in view)
-  tms_aux_when: always
+  # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md, "Rewards"): store_forward (the default: a later
+  # downlink by the chosen relay, under the paper's conditions, is credited to the relay decision that earned
+  # it), same_slot (a downlinking relay sends on in the same slot what it accepted; the sender is credited
+  # under the paper's conditions), none (the paper's same-slot X~ under one hop per slot: always 0) or
+  # unconditional (an origin is credited whenever anyone downlinks a mission it originated; results archived
+  # before store_forward became the default)
+  relay_credit: store_forward
+  # when the TMS may choose an auxiliary domain (hierarchical only): no_station (the default: only while the
+  # CS has no station in view, when the paper's TMS_pro can pay an auxiliary domain) or always (whenever its
+  # IDL is feasible, the paper's A_TMS)
+  tms_aux_when: no_station
 
 train:
   # scenarios simulated side by side per rollout; episodes are counted over all of them

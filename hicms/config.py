@@ -858,15 +858,15 @@ class EnvConfig:
     # "individual" (the paper: each agent's own Pr - Pe) or "team" (every agent gets the scenario's delivered
     # minus rejected volume per satellite: a shared reward that charges each agent for congestion it causes)
     reward: str = "individual"
-    # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md): "unconditional" (an origin is credited with
-    # every relayed mission of its that anyone downlinks), "none" (the paper's X~ under one hop per slot),
-    # "same_slot" (a relay that downlinks sends on what it accepted in the same slot; the sender is credited
-    # under the paper's conditions) or "store_forward" (the credit of a later downlink by the chosen relay,
-    # under the paper's conditions, is paid to the relay decision that earned it)
-    relay_credit: str = "unconditional"
-    # when the TMS may choose an auxiliary domain: "always" (whenever its IDL is feasible) or "no_station"
-    # (only when the CS itself has no station in view)
-    tms_aux_when: str = "always"
+    # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md): "store_forward" (the credit of a later
+    # downlink by the chosen relay, under the paper's conditions, is paid to the relay decision that earned
+    # it), "same_slot" (a relay that downlinks sends on what it accepted in the same slot; the sender is
+    # credited under the paper's conditions), "none" (the paper's X~ under one hop per slot) or
+    # "unconditional" (an origin is credited with every relayed mission of its that anyone downlinks)
+    relay_credit: str = "store_forward"
+    # when the TMS may choose an auxiliary domain: "no_station" (only when the CS itself has no station in
+    # view) or "always" (whenever its IDL is feasible)
+    tms_aux_when: str = "no_station"
 
     def validate(self, path: str) -> None:
         require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")

@@ -196,7 +196,7 @@ def test_store_forward_credit_reaches_the_decision_once_every_later_downlink_is_
 
 
 def test_without_deferred_credit_every_batch_is_stepped_on_at_once(small_plan):
-    env = make_env(SMALL, plan=small_plan)
+    env = make_env([*SMALL, "env.relay_credit=unconditional"], plan=small_plan)
     learner = MultiStageA2C(env.stages(), A2CConfig())
     with torch.no_grad():
         batch = env.rollout(6, learner.policy, break_when_any_done=False)

@@ -257,15 +257,21 @@ def test_a_key_added_at_its_old_behaviour_keeps_archived_identities():
 @pytest.mark.parametrize("algorithm", ["hicms", "icms", "idms", "ncms"])
 def test_the_reward_and_learner_options_at_their_old_behaviour_keep_archived_identities(algorithm):
     """Configs saved before env.relay_credit, env.tms_aux_when and the learner's advantage options existed
-    lack them: at today's behaviour the keys are left out of the identity; any other value is another job."""
-    cfg = compose(["+experiment=scalability", f"algorithm={algorithm}"])
+    lack them: at the old behaviour (unconditional, always, TD(0)) the keys are left out of the identity; any
+    other value, the defaults among them, is another job, except the TMS reading for the structures without a
+    TMS."""
+    legacy = ["env.relay_credit=unconditional", "env.tms_aux_when=always"]
+    cfg = compose(["+experiment=scalability", f"algorithm={algorithm}", *legacy])
     older = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
     for key in ("relay_credit", "tms_aux_when"):
         del older.env[key]
     for key in ("advantage", "gae_lambda", "normalize_advantage"):
         older.algorithm.pop(key, None)
     assert job_identity(cfg) == job_identity(older)
-    others = ["env.relay_credit=store_forward", "env.relay_credit=same_slot", "env.tms_aux_when=no_station"]
+    others = ["env.relay_credit=store_forward", "env.relay_credit=same_slot", "env.relay_credit=none"]
+    tms = ["env.tms_aux_when=no_station"]
+    if algorithm == "hicms":
+        others += tms
     if algorithm != "ncms":
         others += [
             "algorithm.advantage=gae",
@@ -273,14 +279,23 @@ def test_the_reward_and_learner_options_at_their_old_behaviour_keep_archived_ide
             "algorithm.normalize_advantage=true",
         ]
     identities = {
-        job_identity(compose(["+experiment=scalability", f"algorithm={algorithm}", o])) for o in others
+        job_identity(compose(["+experiment=scalability", f"algorithm={algorithm}", *legacy, o]))
+        for o in others
     }
     assert len(identities) == len(others) and job_identity(cfg) not in identities
+    default = job_identity(compose(["+experiment=scalability", f"algorithm={algorithm}"]))
+    readings = ["env.relay_credit=store_forward", "env.tms_aux_when=no_station"]
+    assert default == job_identity(compose(["+experiment=scalability", f"algorithm={algorithm}", *readings]))
+    assert default != job_identity(cfg)
+    if algorithm != "hicms":  # no TMS: its reading is no part of the job
+        same = job_identity(compose(["+experiment=scalability", f"algorithm={algorithm}", *legacy, *tms]))
+        assert same == job_identity(cfg)
 
 
 def test_ablation_variants_set_what_they_name(tmp_path):
     """Every variant of the K = 3 ablation composes to its algorithm and settings; "today" and the ICMS and
-    IDMS references are the archived jobs (the scalability sweep's K = 3 points), the rest new jobs; three
+    IDMS references are the scalability sweep's K = 3 points under the old readings, HICMS's two changes
+    together and the references under the paper's credit its K = 3 points under the defaults; three
     variants run through the report as series of one training-curve experiment."""
     _, jobs, sweeps = sweep_config("ablation_k3")
     assert (
@@ -302,10 +317,11 @@ def test_ablation_variants_set_what_they_name(tmp_path):
         "paper_cadence": (*today[:5], 1),
         "combined": ("hicms", "store_forward", "no_station", "gae", True, 1),
         "store_forward_no_station": ("hicms", "store_forward", "no_station", *today[3:]),
-        "icms_today": ("icms", *today[1:]),
-        "idms_today": ("idms", *today[1:]),
-        "icms_credit_store_forward": ("icms", "store_forward", *today[2:]),
-        "idms_credit_store_forward": ("idms", "store_forward", *today[2:]),
+        # the TMS reading is not set for the structures without a TMS (and no part of their identity)
+        "icms_today": ("icms", "unconditional", "no_station", *today[3:]),
+        "idms_today": ("idms", "unconditional", "no_station", *today[3:]),
+        "icms_credit_store_forward": ("icms", "store_forward", "no_station", *today[3:]),
+        "idms_credit_store_forward": ("idms", "store_forward", "no_station", *today[3:]),
     }
     assert sweeps["+variant"] == list(expected)
     point = ["+experiment=ablation_k3", "scenario=k3", "mode=common", "seed=0"]
@@ -316,7 +332,14 @@ def test_ablation_variants_set_what_they_name(tmp_path):
         identities[variant] = job_identity(cfg)
     assert len(set(identities.values())) == len(expected)
     scalability = ["+experiment=scalability", "scenario=k3", "mode=common", "seed=0"]
+    legacy = ["env.relay_credit=unconditional", "env.tms_aux_when=always"]
     for variant, algorithm in (("today", "hicms"), ("icms_today", "icms"), ("idms_today", "idms")):
+        assert identities[variant] == job_identity(compose([*scalability, f"algorithm={algorithm}", *legacy]))
+    for variant, algorithm in (
+        ("store_forward_no_station", "hicms"),
+        ("icms_credit_store_forward", "icms"),
+        ("idms_credit_store_forward", "idms"),
+    ):
         assert identities[variant] == job_identity(compose([*scalability, f"algorithm={algorithm}"]))
     for num, variant in enumerate(("combined", "today", "icms_credit_store_forward")):
         overrides = ["+experiment=ablation_k3", f"+variant={variant}", "seed=0", *TINY]

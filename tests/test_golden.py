@@ -4,7 +4,8 @@ them as they are; one that should (a new default, a bumped ``RESULTS_VERSION``) 
     .venv/bin/python tests/test_golden.py --write
 
 - a 216-slot K = 3 rollout of every action structure in both modes under seeded uniform-random feasible
-  actions: every slot's observations, masks, rewards and metrics;
+  actions: every slot's observations, masks, rewards and metrics; again under the readings of the results
+  archived before the paper's relay credit became the default (``LEGACY_READINGS``), which stay an option;
 - the parameters and optimiser state of HICMS after two training rounds (K = 3, 72-slot episodes), to a
   relative 1e-5 (float rounding differs between CPUs);
 - the paper experiments' CSV tables of ``python -m hicms.report docs/runs``.
@@ -26,6 +27,8 @@ REPO = Path(__file__).resolve().parent.parent
 GOLDEN = Path(__file__).with_name("golden.json")
 STRUCTURES = {"hierarchical": "hicms", "independent": "idms", "flat": "icms", "direct": "ncms"}
 MODES = ("common", "burst")
+# the relay credit and TMS reading of the results archived before store_forward and no_station were defaults
+LEGACY_READINGS = ("env.relay_credit=unconditional", "env.tms_aux_when=always")
 
 
 def digest_tensors(items) -> str:
@@ -38,12 +41,13 @@ def digest_tensors(items) -> str:
     return h.hexdigest()[:24]
 
 
-def rollout_digest(structure: str, mode: str, plan) -> str:
+def rollout_digest(structure: str, mode: str, plan, readings: tuple[str, ...] = ()) -> str:
     from hicms.algorithms.rules import MaskedRulePolicy
     from hicms.env import make_env
 
     env = make_env(
-        [f"algorithm={STRUCTURES[structure]}", f"mode={mode}", "env.batch_size=2", "seed=7"], plan=plan
+        [f"algorithm={STRUCTURES[structure]}", f"mode={mode}", "env.batch_size=2", "seed=7", *readings],
+        plan=plan,
     )
     policy = MaskedRulePolicy(env.stages(), "uniform", torch.Generator().manual_seed(11))
     td = env.rollout(plan.n_slots, policy, break_when_any_done=False)
@@ -106,6 +110,11 @@ def k3_plan():
 def current(tmp: Path) -> dict:
     plan = k3_plan()
     out = {f"rollout/{s}/{m}": rollout_digest(s, m, plan) for s in STRUCTURES for m in MODES}
+    out |= {
+        f"rollout_legacy/{s}/{m}": rollout_digest(s, m, plan, LEGACY_READINGS)
+        for s in STRUCTURES
+        for m in MODES
+    }
     out["training/hicms"] = training_summary(tmp / "train")
     out["report/docs_runs"] = report_digest(tmp / "report")
     return out
@@ -125,6 +134,13 @@ def plan():
 @pytest.mark.parametrize("structure", STRUCTURES)
 def test_rollouts_match_their_golden_digest(golden, plan, structure, mode):
     assert rollout_digest(structure, mode, plan) == golden[f"rollout/{structure}/{mode}"]
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("structure", STRUCTURES)
+def test_legacy_reading_rollouts_match_their_golden_digest(golden, plan, structure, mode):
+    got = rollout_digest(structure, mode, plan, LEGACY_READINGS)
+    assert got == golden[f"rollout_legacy/{structure}/{mode}"]
 
 
 TRAINING_RTOL = 1e-5

@@ -3,3 +3,6 @@
 algorithm:
   advantage: gae
   gae_lambda: 0.95
+env:
+  relay_credit: unconditional
+  tms_aux_when: always

@@ -1,4 +1,6 @@
 # @package _global_
-# ICMS as archived: the reference beside today's HICMS
+# ICMS under the unconditional credit: the reference beside `today`
 defaults:
   - override /algorithm: icms
+env:
+  relay_credit: unconditional

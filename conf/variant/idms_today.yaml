@@ -1,4 +1,6 @@
 # @package _global_
-# IDMS as archived: the reference beside today's HICMS
+# IDMS under the unconditional credit: the reference beside `today`
 defaults:
   - override /algorithm: idms
+env:
+  relay_credit: unconditional

@@ -92,8 +92,11 @@ class CmsEnv(EnvBase):
         )
         self.n_aux = plan.topology.n_aux
         self.n_relays = self.tables.n_relays
-        # the store-and-forward credit comes as its own entry; a team reward has no relay credit
-        self._deferred_credit = setup.env.relay_credit == "store_forward" and setup.env.reward == "individual"
+        # the store-and-forward credit comes as its own entry; a team reward has no relay credit (only
+        # same_slot's two-hop dynamics remain of the reading under it)
+        team_credit = "same_slot" if setup.env.relay_credit == "same_slot" else "none"
+        self._relay_credit = setup.env.relay_credit if setup.env.reward == "individual" else team_credit
+        self._deferred_credit = self._relay_credit == "store_forward"
         self.group_index = {"cs": self.tables.cs_index, "ncs": self.tables.ncs_index}
         self.group_map = {g: [f"{g}_{int(i)}" for i in idx] for g, idx in self.group_index.items()}
         self._seeds = torch.arange(self.batch_size[0], dtype=torch.long)
@@ -338,7 +341,7 @@ class CmsEnv(EnvBase):
                 self.antennas,
                 self._key_span,
                 used=self._used,
-                relay_credit=self.setup.env.relay_credit,
+                relay_credit=self._relay_credit,
             )
             self._used = dynamics.collect(
                 self._state, self._arrivals, self.tables, self._counters, used=self._used

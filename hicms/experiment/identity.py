@@ -28,23 +28,28 @@ IDENTITY_DEFAULTS = {
     "algorithm.gae_lambda": 0.95,
     "algorithm.normalize_advantage": False,
 }
+# keys that only one action structure reads: for the others they are left out, so that e.g. ICMS under the
+# TMS's no-station default has the identity of ICMS under any other TMS reading (the same result)
+STRUCTURE_KEYS = {"env.tms_aux_when": "hierarchical"}
 
 
 def job_identity(cfg: Any) -> str:
     """A digest of everything that decides a job's result: the configuration without ``NOT_IDENTITY`` (and
-    without ``IDENTITY_DEFAULTS`` keys at their default), the effective evaluation seed and
+    without ``IDENTITY_DEFAULTS`` keys at their default, nor ``STRUCTURE_KEYS`` its structure does not read), the effective evaluation seed and
     ``RESULTS_VERSION``. Two jobs of different sweeps or experiments with the same identity have the same
     result (training and evaluation are deterministic), so one can stand for the other. Interpolations are
     kept as written (their values follow from the rest, and some cannot resolve: a rule-based algorithm has
     no ``algorithm.episodes``), as in a job's saved .hydra/config.yaml."""
     container = OmegaConf.to_container(cfg, resolve=False)
-    for key in (*NOT_IDENTITY, *IDENTITY_DEFAULTS):
+    structure = OmegaConf.select(cfg, "algorithm.action_structure", default=None)
+    unread = [key for key, reader in STRUCTURE_KEYS.items() if structure != reader]
+    for key in (*NOT_IDENTITY, *IDENTITY_DEFAULTS, *unread):
         *parents, last = key.split(".")
         node = container
         for part in parents:
             node = node.get(part, {}) if isinstance(node, dict) else {}
         if isinstance(node, dict) and last in node:
-            if key not in IDENTITY_DEFAULTS or node[last] == IDENTITY_DEFAULTS[key]:
+            if key in NOT_IDENTITY or key in unread or node[last] == IDENTITY_DEFAULTS[key]:
                 node.pop(last)
     digests = tle_digests(cfg)
     for key in digests:  # a TLE file is its contents, wherever it lies (Walker identities are unchanged)
