@@ -63,6 +63,9 @@ QUICK_burst_rate := mode.burst.rate_per_sat_slot=0.05,0.2,0.5
 QUICK_burst_survival := mode.burst.survival_slots=1,3,9
 QUICK_cm_count := scenario.domains.D1.missions.common_total=5280,10560,21120
 QUICK_scalability :=
+QUICK_faults := faults.intensity=0,0.5,1
+# beyond the paper, in the quick run too (its full budget: docs/experiments.md)
+QUICK_EXPERIMENTS := $(EXPERIMENTS) faults
 
 # the paper's budgets (500 training episodes, 5 evaluation episodes per seed, as docs/RESULTS.md); reruns
 # resume each job's checkpoint; REUSE=docs/runs takes every archived result of the same configuration
@@ -86,7 +89,7 @@ reproduce-status: $(STAMP)
 reproduce-quick: $(STAMP)
 	rm -rf $(QUICK_DIR)
 	@status=0; \
-	$(foreach e,$(EXPERIMENTS),$(PY) -m hicms.experiment +experiment=$(e) \
+	$(foreach e,$(QUICK_EXPERIMENTS),$(PY) -m hicms.experiment +experiment=$(e) \
 		hydra.sweep.dir=$(QUICK_DIR)/$(e) $(QUICK) $(QUICK_$(e)) $(QUICK_LAUNCHER) || status=1;) \
 	$(PY) -m hicms.report $(QUICK_DIR) --out outputs/report-quick --check || status=1; \
 	exit $$status

@@ -8,6 +8,8 @@ defaults:
   - mode: common
   # the scheduling algorithm: hicms, idms, icms, ncms, bts, cgr
   - algorithm: hicms
+  # link, station and satellite faults drawn per episode (beyond the paper): none, light or heavy
+  - faults: none
   # where metrics go: csv, wandb or tensorboard
   - logger: csv
   - _self_

@@ -898,6 +898,65 @@ class EnvConfig:
 
 
 @dataclass
+class OutageConfig:
+    """A two-state (up / down) Markov process per element and slot: up spells last ``mean_up_h`` hours and
+    down spells ``mean_down_min`` minutes on average (geometric in slots); ``mean_up_h = 0`` never fails."""
+
+    mean_up_h: float = 0.0
+    mean_down_min: float = 30.0
+
+    def validate(self, path: str) -> None:
+        require(self.mean_up_h >= 0, f"{path}.mean_up_h", self.mean_up_h, "must be >= 0 (0: never fails)")
+        require(self.mean_down_min > 0, f"{path}.mean_down_min", self.mean_down_min, "must be > 0 minutes")
+
+
+@dataclass
+class RainConfig:
+    """Rain fade per station: a two-state (clear / rain) Markov process per slot; while it rains the station's
+    SGL rates are multiplied by ``rate_factor``; ``mean_clear_h = 0`` never rains."""
+
+    mean_clear_h: float = 0.0
+    mean_rain_min: float = 30.0
+    rate_factor: float = 0.5
+
+    def validate(self, path: str) -> None:
+        require(
+            self.mean_clear_h >= 0, f"{path}.mean_clear_h", self.mean_clear_h, "must be >= 0 (0: no rain)"
+        )
+        require(self.mean_rain_min > 0, f"{path}.mean_rain_min", self.mean_rain_min, "must be > 0 minutes")
+        require(0 < self.rate_factor <= 1, f"{path}.rate_factor", self.rate_factor, "must lie in (0, 1]")
+
+
+@dataclass
+class FaultConfig:
+    """``faults.*`` (conf/faults/, docs/model.md "Faults"): per-episode link outages, rain fade, station
+    outages and satellite safe mode, drawn from each episode's own stream. ``intensity`` multiplies every
+    onset rate (failures and rain), so 0 is the fault-free network and one preset spans a range of points."""
+
+    name: str = "none"
+    intensity: float = 1.0
+    isl: OutageConfig = field(default_factory=OutageConfig)
+    idl: OutageConfig = field(default_factory=OutageConfig)
+    station: OutageConfig = field(default_factory=OutageConfig)
+    safe_mode: OutageConfig = field(default_factory=OutageConfig)
+    rain: RainConfig = field(default_factory=RainConfig)
+
+    def validate(self, path: str) -> None:
+        require(self.intensity >= 0, f"{path}.intensity", self.intensity, "must be >= 0 (0: no faults)")
+
+    @property
+    def active(self) -> bool:
+        """Whether any fault can happen: an inactive model leaves every episode exactly fault-free."""
+        onsets = [o.mean_up_h for o in (self.isl, self.idl, self.station, self.safe_mode)]
+        return self.intensity > 0 and any(h > 0 for h in [*onsets, self.rain.mean_clear_h])
+
+
+def faults_active(node: Any) -> bool:
+    """Whether a composed ``faults`` section (a mapping, or None where the key is absent) can fault."""
+    return node is not None and build(FaultConfig, node, "faults").active
+
+
+@dataclass
 class EnvSetup:
     """Everything the environment depends on beyond the contact plan."""
 
@@ -905,9 +964,10 @@ class EnvSetup:
     mode: ModeConfig = field(default_factory=ModeConfig)
     resources: ResourceConfig = field(default_factory=ResourceConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
 
 
 def env_setup(cfg: Any) -> EnvSetup:
     """The environment part of a composed configuration, validated."""
-    keys = ("missions", "mode", "resources", "env")
+    keys = ("missions", "mode", "resources", "env", "faults")
     return build(EnvSetup, {k: to_container(cfg[k]) for k in keys if k in cfg}, "")

@@ -39,6 +39,10 @@ class EarliestDelivery:
     slot: torch.Tensor  # [T + 1, N] long; T means "not within the episode" (row T is the all-T boundary)
     hops: torch.Tensor  # [T + 1, N] long, transmissions on that route including the downlink
     choice: torch.Tensor  # [T, N] long flat choice of the first step: 0 downlink, 1..L relay, L + 1 wait
+    key: (
+        torch.Tensor
+    )  # [T + 1, N] long, (slot, hops) packed as slot * span + hops, the order routes compare by
+    span: int
 
 
 def earliest_delivery(tables: StaticTables, wait: str) -> EarliestDelivery:
@@ -64,22 +68,30 @@ def _earliest_delivery(tables: StaticTables, wait: str) -> EarliestDelivery:
     key = torch.full((t_slots + 1, n_sats), never, dtype=torch.long, device=target.device)
     choice = torch.full((t_slots, n_sats), n_choices - 1, dtype=torch.long, device=target.device)
     for t in range(t_slots - 1, -1, -1):
-        feasible = tables.feasible[t]  # [N, L + 2], the hold column False
-        nxt = key[t + 1]
-        options = torch.full((n_sats, n_choices), never, dtype=torch.long, device=target.device)
-        options[:, 0] = torch.where(feasible[:, 0], t * span + 1, never)
-        relay = nxt[target[:, 1:-1]] + 1
-        options[:, 1:-1] = torch.where(feasible[:, 1:-1] & (nxt[target[:, 1:-1]] < never), relay, never)
-        may_wait = torch.ones_like(feasible[:, 0]) if wait == "always" else ~feasible[:, :-1].any(-1)
-        options[:, -1] = torch.where(may_wait, nxt, never)
-        best, arg = options.min(-1)
-        key[t] = best
-        if wait == "idle":
-            # nothing reaches a station: any feasible link is as good as another; keep the env's rule (hold
-            # only when no link is feasible) by picking the first feasible one
-            first = torch.where(feasible[:, :-1].any(-1), feasible[:, :-1].long().argmax(-1), n_choices - 1)
-            arg = torch.where(best >= never, first, arg)
-        choice[t] = arg
+        key[t], choice[t] = route_step(tables.feasible[t], key[t + 1], t, target, span, wait)
     slot = torch.where(key >= never, t_slots, key // span)
     hops = torch.where(key >= never, 0, key % span)
-    return EarliestDelivery(slot=slot, hops=hops, choice=choice)
+    return EarliestDelivery(slot=slot, hops=hops, choice=choice, key=key, span=span)
+
+
+def route_step(
+    feasible: torch.Tensor, nxt: torch.Tensor, t: int, target: torch.Tensor, span: int, wait: str
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """One slot of the dynamic program: each satellite's best packed (slot, hops) key and first choice at slot
+    ``t`` from its feasible choices ``feasible`` [..., N, L + 2] (the hold column False) and the keys of slot
+    t + 1 ``nxt`` [..., N]; any leading dims (CGR replans a batch of scenarios on their realized links)."""
+    n_choices = feasible.shape[-1]
+    never = (span - 2) * span + span - 1
+    options = torch.full(feasible.shape, never, dtype=torch.long, device=feasible.device)
+    options[..., 0] = torch.where(feasible[..., 0], t * span + 1, never)
+    reached = nxt[..., target[:, 1:-1]]
+    options[..., 1:-1] = torch.where(feasible[..., 1:-1] & (reached < never), reached + 1, never)
+    may_wait = torch.ones_like(feasible[..., 0]) if wait == "always" else ~feasible[..., :-1].any(-1)
+    options[..., -1] = torch.where(may_wait, nxt, never)
+    best, arg = options.min(-1)
+    if wait == "idle":
+        # nothing reaches a station: any feasible link is as good as another; keep the env's rule (hold
+        # only when no link is feasible) by picking the first feasible one
+        first = torch.where(feasible[..., :-1].any(-1), feasible[..., :-1].long().argmax(-1), n_choices - 1)
+        arg = torch.where(best >= never, first, arg)
+    return best, arg

@@ -163,7 +163,7 @@ ROOT_KEYS = (
     "torch_threads",
     "checkpoint",
     *("scenario", "ground", "time", "geometry", "links", "sgl"),
-    *("missions", "mode", "resources", "env"),
+    *("missions", "mode", "resources", "env", "faults"),
     *("algorithm", "train", "eval", "logger", "export", "bound", "experiment"),
 )
 

@@ -31,7 +31,7 @@ from hicms.report import main as report_main
 from hicms.report import make_report, peak_and_last
 
 EXPERIMENTS = list(PAPER_EXPERIMENTS)
-BEYOND_PAPER = ["ablation_k3"]
+BEYOND_PAPER = ["ablation_k3", "faults"]
 REPO = Path(__file__).resolve().parent.parent
 # the smallest sweep point that still trains, evaluates and reports: 12 slots, one episode, K = 2
 TINY = [
@@ -354,6 +354,30 @@ def test_ablation_variants_set_what_they_name(tmp_path):
     # the variants of one algorithm are series labelled by their variant
     assert "| mode.name | hicms [+variant=combined] | hicms [+variant=today] | icms |" in text
     assert "ablation_k3.png" in summary["files"]["png"]
+
+
+def test_the_faults_sweep_spans_none_to_heavy_and_reports_its_points(tmp_path):
+    """Intensity 0 is the fault-free network (the scalability table's K = 3 jobs, reused), 1 the heavy
+    preset; a tiny run of two algorithms at two intensities goes through the report as one x axis."""
+    _, jobs, sweeps = sweep_config("faults")
+    assert sweeps["faults.intensity"] == ["0", "0.25", "0.5", "0.75", "1"] and sweeps["scenario"] == ["k3"]
+    assert len(jobs) == 5 * 2 * 6 * 3
+    point = ["scenario=k3", "mode=common", "algorithm=hicms", "seed=0"]
+    zero = compose(["+experiment=faults", *point, "faults.intensity=0"])
+    assert job_identity(zero) == job_identity(compose(["+experiment=scalability", *point]))
+    heavy = compose(["+experiment=faults", *point, "faults.intensity=1"])
+    assert env_setup(heavy).faults == env_setup(compose([*point, "faults=heavy"])).faults
+    for num, (algorithm, intensity) in enumerate((a, i) for a in ("cgr", "hicms") for i in ("0", "1")):
+        overrides = ["+experiment=faults", f"algorithm={algorithm}", f"faults.intensity={intensity}"]
+        overrides += ["seed=0", *TINY]
+        job = tmp_path / "runs" / "faults" / str(num)
+        (job / ".hydra").mkdir(parents=True)
+        (job / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
+        record = run_point(compose(overrides), job, overrides)
+        assert record["status"] == "ok" and record["x"] == float(intensity)
+    summary = make_report(tmp_path / "runs", tmp_path / "report")
+    assert summary["problems"] == [] and summary["experiments"] == ["faults"]
+    assert "faults.png" in summary["files"]["png"]
 
 
 def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_path, capsys):

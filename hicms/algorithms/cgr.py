@@ -20,7 +20,11 @@ Where this approximates ION's CGR (docs/cgr.md has the details):
 - one choice per satellite and slot: all its missions share the same earliest delivery, so that route serves
   each mission that can still meet its deadline (remaining survival); those that cannot are sent along anyway
   (the env has no voluntary hold; ION would keep them in limbo until they expire);
-- energy is not part of the route choice (the env cuts a transmission to what the battery allows).
+- energy is not part of the route choice (the env cuts a transmission to what the battery allows);
+- under faults (``faults.*``, beyond the paper) routes stay those of the nominal plan, and a satellite whose
+  next hop is down in the slot (its mask says so) replans from where it is: the best first step among the
+  links up now, towards the nominal routes of the next slot, as ION does after a contact fails. CGR never
+  knows a future fault, and a route whose next hop is up is kept (the replanned step is then the same).
 
 Example:
     >>> from hicms.env import make_env
@@ -35,7 +39,7 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
-from hicms.contact_graph import EarliestDelivery, earliest_delivery
+from hicms.contact_graph import EarliestDelivery, earliest_delivery, route_step
 
 
 class CgrPolicy(TensorDictModuleBase):
@@ -56,8 +60,14 @@ class CgrPolicy(TensorDictModuleBase):
             )
         self.in_keys = [("metrics", "slot"), ("cs", "action_mask"), ("ncs", "action_mask")]
         self.out_keys = [("cs", "action"), ("ncs", "action")]
-        tables = env.tables
+        tables = env.tables  # the nominal plan, whatever the episode's faults
         self.routes: EarliestDelivery = earliest_delivery(tables, wait="idle")
+        # with faults a slot's next hop may be down: replan from the masks (hicms.env.faults)
+        self.replans = env.may_fault
+        self.register_buffer("cs_index", tables.cs_index.clone())
+        self.register_buffer("ncs_index", tables.ncs_index.clone())
+        self.register_buffer("target", tables.choice_target.clamp_min(0))
+        self.n_sats, self.n_choices = tables.feasible.shape[1:]
         choice = self.routes.choice  # [T, N] flat choice
         hold = tables.n_relays + 1
         ncs = choice[:, tables.ncs_index]
@@ -77,6 +87,27 @@ class CgrPolicy(TensorDictModuleBase):
                 "call policy(tensordict, env) instead"
             )
         t = slot.long().clamp(0, self.n_slots - 1).to(self.cs_action.device)
+        if self.replans:
+            return self._replanned(tensordict, t.view(-1))
         tensordict.set(("cs", "action"), self.cs_action[t])
         tensordict.set(("ncs", "action"), self.ncs_action[t])
+        return tensordict
+
+    def _replanned(self, tensordict: TensorDictBase, t: torch.Tensor) -> TensorDictBase:
+        """Each satellite's first step from the links its mask shows up now ([B, N, L + 2] flat feasibility:
+        a CS's flat mask, an NCS's downlink and ISLs) towards the nominal routes of slot t + 1."""
+        cs_mask, ncs_mask = tensordict.get(("cs", "action_mask")), tensordict.get(("ncs", "action_mask"))
+        feasible = torch.zeros(
+            t.shape[0], self.n_sats, self.n_choices, dtype=torch.bool, device=self.cs_action.device
+        )
+        feasible[:, self.cs_index, :-1] = cs_mask[..., :-1].to(feasible.device)
+        feasible[:, self.ncs_index, : ncs_mask.shape[-1] - 1] = ncs_mask[..., :-1].to(feasible.device)
+        nxt = self.routes.key[t + 1]  # [B, N]
+        _, choice = route_step(feasible, nxt, t[:, None], self.target, self.routes.span, "idle")
+        hold = self.n_choices - 1
+        ncs = choice[:, self.ncs_index]
+        tensordict.set(("cs", "action"), choice[:, self.cs_index].to(cs_mask.device))
+        tensordict.set(
+            ("ncs", "action"), torch.where(ncs == hold, ncs_mask.shape[-1] - 1, ncs).to(ncs_mask.device)
+        )
         return tensordict

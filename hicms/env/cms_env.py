@@ -29,7 +29,8 @@ from torchrl.envs import EnvBase
 
 from hicms.config import ConfigError, EnvSetup, compose, env_setup, integer_key, plan_config
 from hicms.env import dynamics, structures
-from hicms.env.tables import StaticTables, build_tables
+from hicms.env.faults import EpisodeFaults, draw_faults, realize
+from hicms.env.tables import LinkTables, StaticTables, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 
@@ -101,6 +102,12 @@ class CmsEnv(EnvBase):
         self.group_map = {g: [f"{g}_{int(i)}" for i in idx] for g, idx in self.group_index.items()}
         self._seeds = torch.arange(self.batch_size[0], dtype=torch.long)
         self._pools: list[dict[str, torch.Tensor] | None] = [None] * self.batch_size[0]
+        # faults (beyond the paper): each episode's realized links, [B, T, ...]; None: the plan happens as
+        # planned, and the step reads the plan's tables
+        self.faults = setup.faults if setup.faults.active else None
+        self._episode_faults: list[EpisodeFaults | None] = [None] * self.batch_size[0]
+        self._scripted_faults: list[EpisodeFaults] | None = None
+        self._links: LinkTables | None = None
         self._scripted: list[dict[str, torch.Tensor]] | None = None
         self._state: TensorDict | None = None
         self._used: int | None = None  # the mission buffer's used-column bound (dynamics.used_width)
@@ -212,6 +219,34 @@ class CmsEnv(EnvBase):
             ]
         )
 
+    def script_faults(self, faults: list[EpisodeFaults] | None) -> None:
+        """Replace the fault draws by given faults, one ``EpisodeFaults`` ([T, ...]) per batch entry; ``None``
+        restores the configured draws. Takes effect at the next reset (hand-computed tests, replays)."""
+        if faults is not None:
+            if len(faults) != self.batch_size[0]:
+                raise ValueError(
+                    f"script_faults needs one fault set per batch entry: got {len(faults)} for "
+                    f"batch_size={self.batch_size[0]}"
+                )
+            plan = self.plan
+            want = {
+                "link_down": (plan.n_slots, plan.topology.edges.shape[0]),
+                "station_down": (plan.n_slots, plan.n_stations),
+                "safe_mode": (plan.n_slots, plan.n_sats),
+                "rain": (plan.n_slots, plan.n_stations),
+            }
+            for b, episode in enumerate(faults):
+                for name, shape in want.items():
+                    got = tuple(getattr(episode, name).shape)
+                    if got != shape:
+                        raise ValueError(
+                            f"script_faults: entry {b}'s {name} has shape {got}; expected {shape}"
+                        )
+            faults = [
+                EpisodeFaults(*(getattr(e, name).to(self.device).bool() for name in want)) for e in faults
+            ]
+        self._scripted_faults = faults
+
     def _draw_pool(self, b: int) -> dict[str, torch.Tensor]:
         if self._scripted is not None:
             return self._scripted[b]
@@ -273,8 +308,14 @@ class CmsEnv(EnvBase):
             mask = torch.ones(b_size, dtype=torch.bool)
         for b in torch.nonzero(mask).squeeze(-1).tolist():
             self._pools[b] = self._draw_pool(b)
+            if self._scripted_faults is not None:
+                self._episode_faults[b] = self._scripted_faults[b]
+            elif self.faults is not None:
+                self._episode_faults[b] = draw_faults(self.faults, self.plan, int(self._seeds[b]))
             self._seeds[b] += b_size
         self._stack_pools()
+        if self._scripted_faults is not None or self.faults is not None:
+            self._realize_faults()
         with torch.inference_mode():  # the simulator's own state: see ``_step``
             if self._state is not None:
                 self._state = self._resized(self._state, self._max_alive)
@@ -342,6 +383,7 @@ class CmsEnv(EnvBase):
                 self._key_span,
                 used=self._used,
                 relay_credit=self._relay_credit,
+                links=self._links,
             )
             self._used = dynamics.collect(
                 self._state, self._arrivals, self.tables, self._counters, used=self._used
@@ -434,7 +476,8 @@ class CmsEnv(EnvBase):
         count = state["stored_count"]
         torch.div(state["stored_gbit"].float(), tables.storage_max, out=table[:, 0, :n])
         torch.div(state["battery_j"], tables.battery_min + tables.nominal_j, out=table[:, 1, :n])
-        torch.div(tables.sgl_mean_rate_mbps[t], tables.sgl_ref_rate_mbps, out=table[:, 2, :n])
+        mean_rate = self._at_slot(self.links.sgl_mean_rate_mbps, t)
+        torch.div(mean_rate, tables.sgl_ref_rate_mbps, out=table[:, 2, :n])
         mean_remaining = (state["deadline_sum"] - state["t"][:, None] * count) / count.clamp_min(1)
         torch.div(mean_remaining, tables.max_survival, out=table[:, 3, :n])
         return table.clamp_(0.0, 2.0)
@@ -449,27 +492,61 @@ class CmsEnv(EnvBase):
             (torch.arange(n, device=relay.device)[:, None], torch.where(relay >= 0, relay, n)), 1
         )
         feature = torch.arange(FEATURES, device=relay.device)[:, None] * (n + 1)
-        feasible = self.tables.feasible  # [T, N, L+2]
-        direct = self.structure == "direct"
-        self._obs_index, self._mask_table = {}, {}
+        self._obs_index = {}
         for g in GROUPS:
             idx = self.group_index[g]
             if g == "cs" and self.structure == "flat":
-                ent, mask = entity[idx], structures.flat_mask(feasible[:, idx])
+                ent = entity[idx]
             else:
                 ent = entity[idx, : structures.OWN_DOMAIN_CHOICES]
-                mask = structures.bms_mask(feasible[:, idx], direct_only=direct)
             self._obs_index[(g, "observation")] = (feature[None] + ent[:, None, :]).flatten()  # [n, 4, E]
-            self._mask_table[(g, "action_mask")] = mask
             if g == "cs" and self.structure == "hierarchical":
                 # the TMS sees its own domain as the mean over the CS and its present ISL relays, then its IDLs
                 aux = entity[idx, None, structures.OWN_DOMAIN_CHOICES :]
                 self._obs_index[(g, "aux")] = (feature[None] + aux).flatten()
                 isls = relay[idx, : structures.OWN_DOMAIN_CHOICES - 1]
                 self._mean_count = 1.0 + (isls >= 0).sum(1).float()[:, None]  # [n, 1]
-                self._mask_table[(g, "tms_action_mask")] = structures.tms_mask(
-                    feasible[:, idx], self.n_aux, self.setup.env.tms_aux_when
+        self._mask_table = self._masks_of(self.tables.feasible)
+
+    def _masks_of(self, feasible: torch.Tensor) -> dict[tuple[str, str], torch.Tensor]:
+        """Every group's masks per slot from flat feasibility [..., T, N, L+2] (the plan's, or each
+        scenario's realized one under faults)."""
+        direct = self.structure == "direct"
+        out = {}
+        for g in GROUPS:
+            own = feasible[..., self.group_index[g], :]
+            if g == "cs" and self.structure == "flat":
+                out[(g, "action_mask")] = structures.flat_mask(own)
+            else:
+                out[(g, "action_mask")] = structures.bms_mask(own, direct_only=direct)
+            if g == "cs" and self.structure == "hierarchical":
+                out[(g, "tms_action_mask")] = structures.tms_mask(
+                    own, self.n_aux, self.setup.env.tms_aux_when
                 )
+        return out
+
+    def _realize_faults(self) -> None:
+        """Each scenario's realized links and masks for its episode's faults (``hicms.env.faults``)."""
+        faults = EpisodeFaults.stack(self._episode_faults)
+        self._links = realize(self.plan, faults, self.setup.faults.rain.rate_factor)
+        self._mask_table = self._masks_of(self._links.feasible)
+
+    def _at_slot(self, table: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """[B, ...] rows of slot t [B] of a per-slot table: [T, ...], or [B, T, ...] under faults."""
+        if self._links is None:
+            return table[t]
+        return table[torch.arange(t.shape[0], device=t.device), t]
+
+    @property
+    def may_fault(self) -> bool:
+        """Whether the links an episode steps on can differ from the plan's (configured or scripted faults)."""
+        return self.faults is not None or self._scripted_faults is not None
+
+    @property
+    def links(self) -> StaticTables | LinkTables:
+        """The links the scenarios step on: the plan's tables ([T, ...]), or under faults each scenario's
+        realized ones since the last reset ([B, T, ...]); CGR replans and the bound solves on them."""
+        return self.tables if self._links is None else self._links
 
     def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
         b_size = self.batch_size[0]
@@ -480,14 +557,14 @@ class CmsEnv(EnvBase):
         for g in GROUPS:
             n_g = len(self.group_index[g])
             obs = table.index_select(1, self._obs_index[(g, "observation")]).view(b_size, n_g, FEATURES, -1)
-            mask = self._mask_table[(g, "action_mask")][t]
+            mask = self._at_slot(self._mask_table[(g, "action_mask")], t)
             group = {"observation": obs, "action_mask": mask}
             self._masks[(g, "action_mask")] = mask
             self.full_action_spec[g, "action"].update_mask(mask)
             if g == "cs" and self.structure == "hierarchical":
                 mean = obs.sum(-1, keepdim=True) / self._mean_count[None, :, :, None]
                 aux = table.index_select(1, self._obs_index[(g, "aux")]).view(b_size, n_g, FEATURES, -1)
-                tms_mask = self._mask_table[(g, "tms_action_mask")][t]
+                tms_mask = self._at_slot(self._mask_table[(g, "tms_action_mask")], t)
                 parts = (
                     (obs[..., :1], mean, aux) if self.setup.env.tms_state == "own_and_mean" else (mean, aux)
                 )

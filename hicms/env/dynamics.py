@@ -17,11 +17,13 @@ Rules fixed here (docs/model.md explains them):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 from tensordict import TensorDict
 
 from hicms.env.admission import UNITS, Cost, at_entries, in_order_within, queues_within, segmented_cumsum
-from hicms.env.tables import StaticTables
+from hicms.env.tables import LinkTables, StaticTables
 
 FREE_DEADLINE = (
     1 << 40
@@ -217,16 +219,49 @@ def collect(
     return max(used, int(torch.where(accept, pos, -1).max()) + 1)
 
 
-def limit_station_antennas(
-    is_down: torch.Tensor, t: torch.Tensor, tables: StaticTables, antennas: int
-) -> torch.Tensor:
+@dataclass
+class SlotLinks:
+    """This slot's rows [B, ...] of the link tables the step reads, the plan's ([T, ...]) or each scenario's
+    own ([B, T, ...])."""
+
+    table: torch.Tensor  # the whole rate table, flat-indexed by ``rate_of``
+    offset: torch.Tensor  # [B] first entry of each scenario's slot in it
+    best_station: torch.Tensor  # [B, N]
+    best_elevation: torch.Tensor  # [B, N]
+    has_sgl: torch.Tensor  # [B, N] bool
+
+    @staticmethod
+    def of(links: StaticTables | LinkTables, t: torch.Tensor, per_scenario: bool) -> SlotLinks:
+        slots, per_slot = links.rate_mbps.shape[-3], links.rate_mbps.shape[-2] * links.rate_mbps.shape[-1]
+        first = t * per_slot
+        if per_scenario:
+            scenario = torch.arange(t.shape[0], device=t.device)
+            rows: tuple[torch.Tensor, ...] = (scenario, t)
+            first = first + scenario * (slots * per_slot)
+        else:
+            rows = (t,)
+        return SlotLinks(
+            links.rate_mbps,
+            first,
+            links.best_station[rows],
+            links.best_elevation[rows],
+            links.feasible[rows][..., 0],
+        )
+
+    def rate_of(self, entry: torch.Tensor) -> torch.Tensor:
+        """[B, N] rate of each satellite's choice, ``entry`` [B, N] its index within a slot's [N, L+2] table: one
+        flat lookup (a gather along the last dim of an expanded or indexed table costs several times more)."""
+        return self.table.view(-1).index_select(0, (entry + self.offset[:, None]).view(-1)).view(entry.shape)
+
+
+def limit_station_antennas(is_down: torch.Tensor, slot: SlotLinks, antennas: int) -> torch.Tensor:
     """Downlinks a station can serve: at most ``antennas`` per station, highest elevation first."""
     n = is_down.shape[1]
-    g_count = int(tables.best_station.max()) + 1
-    station = tables.best_station[t]
+    station = slot.best_station
+    g_count = int(station.max()) + 1
     group = torch.where(is_down, station, g_count)
     # rank by elevation inside each station: sort by (station, -elevation)
-    elev_rank = torch.argsort(torch.argsort(-tables.best_elevation[t], dim=1), dim=1)
+    elev_rank = torch.argsort(torch.argsort(-slot.best_elevation, dim=1), dim=1)
     order = torch.argsort(group * n + elev_rank, dim=1)
     sorted_group = group.gather(1, order)
     ones = torch.ones_like(sorted_group)
@@ -311,15 +346,19 @@ def step_slot(
     key_span: int,
     used: int | None = None,
     relay_credit: str = "unconditional",
+    links: LinkTables | None = None,
 ) -> dict[str, torch.Tensor]:
     """Advance every scenario by one slot under per-satellite choices [B, N]; returns per-satellite volumes.
     ``used``: every buffer column from there on is free (``collect`` returns it; found by a scan if None);
     the step only frees columns, so the bound still holds after it. ``relay_credit`` (``RELAY_CREDITS``)
     decides what a relay decision earns its sender (``origin_credit_gbit`` now, and under "store_forward"
     ``deferred_credit_gbit`` [B, N, L]: what earlier decisions earned, by how many slots ago, 1..L) and,
-    under "same_slot", lets a downlinking relay send on what it accepted (``same_slot_downlinks``)."""
+    under "same_slot", lets a downlinking relay send on what it accepted (``same_slot_downlinks``).
+    ``links``: each scenario's own realized links [B, T, ...] (``hicms.env.faults``); None: the plan's, in
+    ``tables``."""
     batch, n = choice.shape
     t = state["t"].clamp(max=tables.n_slots - 1)
+    slot = SlotLinks.of(tables if links is None else links, t, per_scenario=links is not None)
     # only the buffer's used columns take part (the rest are free): views, not copies
     used = used_width(state["holder"], n) if used is None else used
     holder, key, volume, units = (state[name][:, :used] for name in ("holder", "key", "volume", "units"))
@@ -337,14 +376,10 @@ def step_slot(
         )
     entry = torch.arange(0, n * n_choices, n_choices, device=choice.device) + choice
     target = tables.choice_target.view(-1).index_select(0, entry.view(-1)).view(batch, n)
-    rate = (
-        tables.rate_mbps.view(-1)
-        .index_select(0, (entry + (t * (n * n_choices))[:, None]).view(-1))
-        .view(batch, n)
-    )
+    rate = slot.rate_of(entry)
     is_down = choice == 0
     if antennas is not None:
-        is_down = limit_station_antennas(is_down, t, tables, antennas)
+        is_down = limit_station_antennas(is_down, slot, antennas)
     is_relay = target >= 0
     sending = (is_down | is_relay) & (rate > 0)
     tx_w = torch.where(is_down, tables.sgl_tx_w, tables.isl_tx_w)
@@ -432,7 +467,7 @@ def step_slot(
     elif relay_credit != "none":
         # eq. BMS_pro / TMS_pro: a relay decision earns its sender the volume the chosen relay downlinks of
         # the missions the sender originated and sent while it had no SGL (Ce~ = 0)
-        no_sgl = ~tables.feasible[t, :, 0]
+        no_sgl = ~slot.has_sgl
         if relay_credit == "same_slot":
             sender = at_entries(holder, row, col)
             earned = at_entries(forwarded, row, col) & (d_origin == sender) & no_sgl[row, sender]

@@ -44,6 +44,48 @@ class StaticTables:
     domain_is_cm: torch.Tensor  # [K] bool
 
 
+@dataclass
+class LinkTables:
+    """What the step reads of a contact plan's links, per slot: [T, ...] for the plan, [B, T, ...] for the
+    episodes of a batch under faults (each its realized plan, ``hicms.env.faults``)."""
+
+    feasible: torch.Tensor  # [..., T, N, L+2] bool, the hold column False
+    rate_mbps: torch.Tensor  # [..., T, N, L+2] float32, 0 where infeasible
+    best_station: torch.Tensor  # [..., T, N] long, -1 if none visible
+    best_elevation: torch.Tensor  # [..., T, N] float32
+    sgl_mean_rate_mbps: torch.Tensor  # [..., T, N] float32
+
+
+def link_tables(
+    topo,
+    sgl_visible: torch.Tensor,
+    elevation_deg: torch.Tensor,
+    sgl_rate_mbps: torch.Tensor,
+    link_feasible: torch.Tensor,
+    link_rate_mbps: torch.Tensor,
+) -> LinkTables:
+    """Each satellite's choices (0 downlink to the highest visible station, 1..L relays, L + 1 hold) from the
+    plan's per-slot SGLs [..., T, N, G] and links [..., T, E]; any leading dims (a batch of realized plans)."""
+    absent = topo.relay_edge < 0
+    edge = topo.relay_edge.clamp_min(0)
+    relay_feasible = link_feasible[..., edge] & ~absent  # [..., T, N, L]
+    relay_rate = torch.where(relay_feasible, link_rate_mbps[..., edge], 0.0)
+
+    elev = torch.where(sgl_visible, elevation_deg, -torch.inf)
+    best_elev, best_station = elev.max(-1)
+    any_visible = sgl_visible.any(-1)
+    best_station = torch.where(any_visible, best_station, -1)
+    down_rate = torch.where(
+        any_visible, sgl_rate_mbps.gather(-1, best_station.clamp_min(0)[..., None])[..., 0], 0.0
+    )
+    mean_rate = sgl_rate_mbps.sum(-1) / sgl_visible.sum(-1).clamp_min(1)
+
+    hold = torch.zeros_like(any_visible[..., None])
+    feasible = torch.cat((any_visible[..., None], relay_feasible, hold), -1)
+    rate = torch.cat((down_rate[..., None].float(), relay_rate.float(), hold.float()), -1)
+    return LinkTables(feasible, rate, best_station, best_elev.float(), mean_rate.float())
+
+
 def build_tables(
     plan: ContactPlan,
     setup: EnvSetup,
@@ -55,24 +97,14 @@ def build_tables(
     res = setup.resources
     n_sats, t_slots = plan.n_sats, plan.n_slots
     n_relays = topo.relay_sat.shape[1]
-    absent = topo.relay_edge < 0
-    edge = topo.relay_edge.clamp_min(0)
-    relay_feasible = plan.link_feasible[:, edge] & ~absent  # [T, N, L]
-    relay_rate = torch.where(relay_feasible, plan.link_rate_mbps[:, edge], 0.0)
-
-    visible = plan.sgl_visible
-    elev = torch.where(visible, plan.elevation_deg, -torch.inf)
-    best_elev, best_station = elev.max(-1)
-    any_visible = visible.any(-1)
-    best_station = torch.where(any_visible, best_station, -1)
-    down_rate = torch.where(
-        any_visible, plan.sgl_rate_mbps.gather(-1, best_station.clamp_min(0)[..., None])[..., 0], 0.0
+    links = link_tables(
+        topo,
+        plan.sgl_visible,
+        plan.elevation_deg,
+        plan.sgl_rate_mbps,
+        plan.link_feasible,
+        plan.link_rate_mbps,
     )
-    mean_rate = plan.sgl_rate_mbps.sum(-1) / visible.sum(-1).clamp_min(1)
-
-    hold = torch.zeros(t_slots, n_sats, 1, dtype=torch.bool, device=plan.sgl_visible.device)
-    feasible = torch.cat((any_visible[..., None], relay_feasible, hold), -1)
-    rate = torch.cat((down_rate[..., None].float(), relay_rate.float(), hold.float()), -1)
     minus = torch.full((n_sats, 1), -1, dtype=torch.long, device=topo.relay_sat.device)
     target = torch.cat((minus, topo.relay_sat, minus), -1)
 
@@ -90,11 +122,11 @@ def build_tables(
         cs_index=torch.nonzero(is_cs).squeeze(-1),
         ncs_index=torch.nonzero(~is_cs).squeeze(-1),
         choice_target=target,
-        feasible=feasible,
-        rate_mbps=rate,
-        best_station=best_station,
-        best_elevation=best_elev.float(),
-        sgl_mean_rate_mbps=mean_rate.float(),
+        feasible=links.feasible,
+        rate_mbps=links.rate_mbps,
+        best_station=links.best_station,
+        best_elevation=links.best_elevation,
+        sgl_mean_rate_mbps=links.sgl_mean_rate_mbps,
         harvest_j=harvest.double(),
         storage_max=storage_max,
         battery_max=battery_max,

@@ -9,7 +9,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from hicms.config import file_digest, integer_key
+from hicms.config import faults_active, file_digest, integer_key
 from hicms.experiment.spec import ExperimentConfig
 from hicms.version import RESULTS_VERSION
 
@@ -35,7 +35,8 @@ STRUCTURE_KEYS = {"env.tms_aux_when": "hierarchical"}
 
 def job_identity(cfg: Any) -> str:
     """A digest of everything that decides a job's result: the configuration without ``NOT_IDENTITY`` (and
-    without ``IDENTITY_DEFAULTS`` keys at their default, nor ``STRUCTURE_KEYS`` its structure does not read), the effective evaluation seed and
+    without ``IDENTITY_DEFAULTS`` keys at their default, ``STRUCTURE_KEYS`` its structure does not read, or an
+    inactive ``faults`` section), the effective evaluation seed and
     ``RESULTS_VERSION``. Two jobs of different sweeps or experiments with the same identity have the same
     result (training and evaluation are deterministic), so one can stand for the other. Interpolations are
     kept as written (their values follow from the rest, and some cannot resolve: a rule-based algorithm has
@@ -51,6 +52,8 @@ def job_identity(cfg: Any) -> str:
         if isinstance(node, dict) and last in node:
             if key in NOT_IDENTITY or key in unread or node[last] == IDENTITY_DEFAULTS[key]:
                 node.pop(last)
+    if not faults_active(container.get("faults")):  # every inactive fault model is the fault-free network
+        container.pop("faults", None)
     digests = tle_digests(cfg)
     for key in digests:  # a TLE file is its contents, wherever it lies (Walker identities are unchanged)
         container["scenario"]["domains"][key]["constellation"].pop("tle_file")
