@@ -15,6 +15,7 @@ from tiny_scenarios import (  # noqa: F401 (one_intra_op_thread: autouse fixture
     ISL,
     ISL_EDGE,
     N_SATS,
+    TinyDomain,
     advance,
     held,
     metric,
@@ -26,6 +27,7 @@ from tiny_scenarios import (  # noqa: F401 (one_intra_op_thread: autouse fixture
 )
 
 from hicms.algorithms.cgr import CgrPolicy
+from hicms.bound import BoundConfig, episode_bound
 from hicms.config import ConfigError, compose, env_setup
 from hicms.env.cms_env import env_from_config
 from hicms.env.faults import EpisodeFaults, draw_faults, onset_and_end, two_state
@@ -216,6 +218,36 @@ def test_cgr_and_a_random_policy_conserve_missions_under_heavy_faults():
         ref = clear.rollout(clear.plan.n_slots, CgrPolicy(clear), break_when_any_done=False)
     assert torch.equal(ref["next", "metrics", "generated"], m["generated"])
     assert (m["completed"][:, -1] < ref["next", "metrics", "completed"][:, -1]).all()
+
+
+@pytest.mark.parametrize(
+    ("episode", "optimum"),
+    [({}, 5), ({"link_down": [(0, IDL_EDGE)]}, 0), ({"rain": [(1, 0)]}, 3)],
+    ids=["nominal", "idl_down", "rain"],
+)
+def test_the_bound_solves_on_the_realized_plan(episode, optimum):
+    """Five 1-Gbit missions at satellite 0 (3-slot survival) reach a station only over the IDL in slot 0 and
+    satellite 2's downlink in slot 1 (60 Mbps: 6 Gbit); with the IDL down in slot 0 none can, in rain at slot
+    1 (rate halved) three. The bound knows the faults; CGR, which does not, completes no more."""
+    plan = tiny_plan(
+        4,
+        visible=[[False] * 3, [False, False, True], [False] * 3, [False, True, False]],
+        isl=True,
+        idl=True,
+        d1=TinyDomain("CM", volume_gbit=1.0, survival_slots=3),
+    )
+    env, _ = tiny_env(plan, missions((5, 0, 0, 0)))
+    env.script_faults([faults(4, **episode)])
+    env.reset()
+    for method in ("paths", "arcs"):
+        bound = episode_bound(env, BoundConfig(method=method))["bound_completed"]
+        assert bound == pytest.approx(optimum, abs=1e-6), method
+    td = env.reset()
+    policy = CgrPolicy(env)
+    with torch.no_grad():
+        for _ in range(plan.n_slots):
+            td = env.step(policy(td))["next"]
+    assert int(td["metrics", "completed"][0]) <= optimum
 
 
 # ----------------------------------------------------------------------------- configuration

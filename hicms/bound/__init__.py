@@ -54,8 +54,9 @@ __all__ = [
 
 
 def episode_bound(env: Any, cfg: BoundConfig, batch: int = 0, integer: bool = False) -> dict[str, Any]:
-    """Bound (or, with integer=True, the exact optimum) for the missions of the env's last reset."""
-    tables = env.tables
+    """Bound (or, with integer=True, the exact optimum) for the missions of the env's last reset, on the plan
+    as it happens in that episode (under faults its realized plan: the bound knows every fault)."""
+    tables = env.episode_tables(batch)
     missions = episode_missions(env.missions, batch, tables.n_slots)
     initial = initial_battery_j(env)
     if integer:

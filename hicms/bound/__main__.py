@@ -38,6 +38,8 @@ def main(cfg: DictConfig) -> None:
         "seed": seed,
         "method": options.method,
     }
+    if env.faults is not None:  # the bound of the episode's realized plan (docs/model.md, "Faults")
+        result["faults"] = {"name": env.faults.name, "intensity": env.faults.intensity}
     result.update(episode_bound(env, options))
     if options.ilp:
         exact = episode_bound(env, options, integer=True)

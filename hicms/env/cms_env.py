@@ -537,6 +537,21 @@ class CmsEnv(EnvBase):
             return table[t]
         return table[torch.arange(t.shape[0], device=t.device), t]
 
+    def episode_tables(self, b: int) -> StaticTables:
+        """The tables of scenario ``b``'s episode as it happens: the plan's, or under faults its realized plan
+        (what the bound solves on: an oracle that knows every fault)."""
+        if self._links is None:
+            return self.tables
+        links = self._links
+        return dataclasses.replace(
+            self.tables,
+            feasible=links.feasible[b],
+            rate_mbps=links.rate_mbps[b],
+            best_station=links.best_station[b],
+            best_elevation=links.best_elevation[b],
+            sgl_mean_rate_mbps=links.sgl_mean_rate_mbps[b],
+        )
+
     @property
     def may_fault(self) -> bool:
         """Whether the links an episode steps on can differ from the plan's (configured or scripted faults)."""
