@@ -182,6 +182,10 @@ bound:
   solver: ipx
   # paths only: stop column generation once certified bound - master objective <= this (missions)
   gap: 0.01
+  # paths only: or once it is within this share of the bound (a certified early stop; 0 = off)
+  rel_gap: 0.0
+  # paths only: Wentges smoothing of the duals routes are priced at, alpha in [0, 1) (0 = the master's own)
+  smoothing: 0.0
   # paths only: at most this many rounds of column generation (the bound stays certified if it stops early)
   max_rounds: 200
   # wall-clock limit of the solver in seconds

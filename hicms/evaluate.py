@@ -21,11 +21,11 @@ from hicms.cli import hydra_task, run_entry_point
 from hicms.config import apply_runtime
 from hicms.env import structures
 from hicms.env.cms_env import CmsEnv, env_from_config
+from hicms.missions import EPISODE_FIELDS
 from hicms.network.contact_plan import ContactPlan
 from hicms.run_config import RunConfig, check_run, writable_file
 from hicms.stats import mean_ci95
 
-EPISODE_FIELDS = ("generated", "completed", "completed_common", "completed_burst", "expired", "dropped")
 # CS decisions with an IDL feasible, by whether a station was in view (the TMS unlearning diagnosis)
 VIEWS = ("no_station_in_view", "station_in_view")
 

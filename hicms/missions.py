@@ -19,6 +19,10 @@ from hicms.config import (
     PriorityConfig,
 )
 
+# what an episode counts of its missions (generated = completed + expired + dropped + stored at its end):
+# the per-episode fields of an evaluation
+EPISODE_FIELDS = ("generated", "completed", "completed_common", "completed_burst", "expired", "dropped")
+
 
 def attribute_weights(order: list[str]) -> dict[str, float]:
     """W_f from 0-1 pairwise scoring: I_xy = 1 if x ranks above y, 0.5 for x = y, 0 otherwise."""

@@ -172,6 +172,59 @@ def test_bound_ge_ilp_ge_every_algorithm(small_plan, mode, seed):
     assert results["cgr"] >= results["random"]
 
 
+@pytest.mark.parametrize("smoothing", [0.5, 0.8])
+def test_smoothed_column_generation_certifies_the_same_relaxation(small_plan, smoothing):
+    """Routes priced at smoothed duals: every certificate is still a bound, and the stop leaves it within
+    ``bound.gap`` of the master (the relaxation's optimum lies between them)."""
+    env = env_from_config(compose([*SMALL, "mode=burst"]), plan=small_plan, batch_size=1, seed=1)
+    env.reset(seed=1)
+    exact = episode_bound(env, ARCS)["objective"]
+    smoothed = episode_bound(env, BoundConfig(method="paths", smoothing=smoothing))
+    assert smoothed["status"].startswith("Optimal, converged")
+    assert exact - 1e-6 <= smoothed["bound_completed"] <= smoothed["objective"] + LP.gap + 1e-6
+    assert all(cert >= exact - 1e-6 for _, _, cert in smoothed["rounds"])
+
+
+def test_a_relative_gap_stops_early_with_a_certified_bound(small_plan):
+    env = env_from_config(compose([*SMALL, "mode=burst"]), plan=small_plan, batch_size=1, seed=1)
+    env.reset(seed=1)
+    exact = episode_bound(env, ARCS)["objective"]
+    full = episode_bound(env, LP)
+    early = episode_bound(env, BoundConfig(method="paths", rel_gap=0.05))
+    assert len(early["rounds"]) < len(full["rounds"])
+    assert exact - 1e-6 <= early["bound_completed"] <= early["objective"] / (1 - 0.05) + 1e-6
+
+
+def test_a_route_s_value_is_the_one_its_pricing_found(small_plan):
+    """``_route_values`` prices traced routes column by column; at the pricing's own duals it must give the
+    pricing program's values (the smoothed rounds rely on it to judge a route at the master's duals)."""
+    from hicms.bound.paths import _route_values, price_routes, step_costs
+    from hicms.bound.program import ProgramBuilder, add_coupling, mission_sources
+
+    env = env_from_config(compose(SMALL), plan=small_plan, batch_size=1, seed=0)
+    env.reset(seed=0)
+    tables = env.tables
+    sources = mission_sources(
+        episode_missions(env.missions, 0, tables.n_slots),
+        env.classes,
+        tables.n_slots,
+        tables.feasible.shape[1],
+    )
+    b = ProgramBuilder()
+    b.add_rows(-np.inf, sources.count, sources.n_sources)
+    cp = add_coupling(b, tables, initial_battery_j(env))
+    n_rows = b.program().matrix.shape[0]
+    y = np.random.default_rng(3).random(n_rows - sources.n_sources) * 1e-3
+    values, choice = price_routes(
+        tables, sources, step_costs(cp, tables, np.concatenate((np.zeros(sources.n_sources), y)))
+    )
+    found = np.nonzero(np.isfinite(values.numpy()))[0]
+    assert found.size > 0
+    np.testing.assert_allclose(
+        _route_values(tables, cp, sources, found, choice, y), values.numpy()[found], atol=1e-9
+    )
+
+
 def test_window_aggregation_only_loosens(small_plan):
     env = env_from_config(compose(SMALL), plan=small_plan, batch_size=1, seed=0)
     env.reset(seed=0)
@@ -235,6 +288,10 @@ def test_bad_bound_options_name_the_key():
         bound_config(compose(["bound.method=dual"]))
     with pytest.raises(ConfigError, match="bound.window_share=2"):
         bound_config(compose(["bound.window_share=2"]))
+    with pytest.raises(ConfigError, match=r"bound.smoothing=1.0: must lie in \[0, 1\)"):
+        bound_config(compose(["bound.smoothing=1"]))
+    with pytest.raises(ConfigError, match=r"bound.rel_gap=-0.1: must lie in \[0, 1\)"):
+        bound_config(compose(["bound.rel_gap=-0.1"]))
     with pytest.raises(ConfigError, match="bound.colour: unknown key"):
         bound_config(compose(["+bound.colour=red"]))
 

@@ -148,7 +148,36 @@ def solve_paths(
     # the certificate at y = 0: every mission that has a route at all
     bound, objective, status = float(sources.count[picked].sum()), 0.0, "not solved"
     history = []
+    lo, hi = energy.row_lo[sources.n_sources :], energy.row_hi[sources.n_sources :]
+
+    def certificate_at(y: np.ndarray) -> tuple[float, np.ndarray, torch.Tensor]:
+        """The Lagrangian bound at coupling duals y (any valid y gives one), with the routes priced at y."""
+        y_all = np.concatenate((np.zeros(sources.n_sources), y))
+        values, choice = price_routes(tables, sources, step_costs(cp, tables, y_all))
+        v = values.numpy()
+        reduced_energy = -(energy.matrix.T @ y_all)
+        cert = (
+            row_term(y, lo, hi)
+            + col_term(reduced_energy, energy.col_lo, energy.col_hi)
+            + float((sources.count * np.maximum(v, 0.0)).sum())
+        )
+        return cert, v, choice
+
+    # Wentges smoothing (bound.smoothing = alpha): routes are priced at alpha * centre + (1 - alpha) * the
+    # master's duals, the centre being the duals of the least certificate so far; the master's duals
+    # oscillate where resources are scarce, the centre does not. A route priced there enters when its reduced
+    # cost at the master's duals is positive; where none does (a mis-price) the centre improves and the
+    # point moves towards the master's duals, so the exact pricing at them still decides convergence.
+    alpha = cfg.smoothing
+
+    def tolerance(bound: float) -> float:
+        """How far above the master a certified bound may stop: bound.gap missions, or bound.rel_gap of it."""
+        return max(cfg.gap, cfg.rel_gap * bound)
+
+    centre: np.ndarray | None = None
+    centre_bound = math.inf
     t0 = time.perf_counter()
+    converged = False
     for round_ in range(cfg.max_rounds + 1):
         if picked.size:
             _add_routes(h, cp, tables, sources, supply, picked, choice)
@@ -162,38 +191,43 @@ def solve_paths(
             break
         objective = float(h.getInfo().objective_function_value)
         dual = np.asarray(sol.row_dual)
-        y = valid_duals(
-            dual[supply + sources.n_sources :],
-            energy.row_lo[sources.n_sources :],
-            energy.row_hi[sources.n_sources :],
-        )
-        y_all = np.concatenate((np.zeros(sources.n_sources), y))
-        values, choice = price_routes(tables, sources, step_costs(cp, tables, y_all))
-        v = values.numpy()
-        reduced_energy = -(energy.matrix.T @ y_all)
-        certificate = (
-            row_term(y, energy.row_lo[sources.n_sources :], energy.row_hi[sources.n_sources :])
-            + col_term(reduced_energy, energy.col_lo, energy.col_hi)
-            + float((sources.count * np.maximum(v, 0.0)).sum())
-        )
-        bound = min(bound, certificate)  # each round's certificate is a bound; so is the least of them
-        history.append((round_, objective, certificate))
-        if cfg.log:
-            print(f"round {round_}: master {objective:.3f}, certificate {certificate:.3f}, bound {bound:.3f}")
-        elapsed = time.perf_counter() - t0
-        picked = np.nonzero(v - dual[supply : supply + sources.n_sources] > 1e-7)[0]
-        if bound - objective <= cfg.gap or picked.size == 0 or elapsed > cfg.time_limit_s:
+        y_master = valid_duals(dual[supply + sources.n_sources :], lo, hi)
+        supply_dual = dual[supply : supply + sources.n_sources]
+        y = y_master if centre is None or alpha == 0 else alpha * centre + (1 - alpha) * y_master
+        for mispriced in range(MAX_MISPRICES + 1):
+            at_master = y is y_master
+            certificate, v, choice = certificate_at(y)
+            bound = min(bound, certificate)  # each certificate is a bound; so is the least of them
+            if certificate < centre_bound:
+                centre, centre_bound = y, certificate
+            if at_master:
+                picked = np.nonzero(v - supply_dual > 1e-7)[0]
+            else:
+                found = np.nonzero(v > 1e-7)[0]
+                gain = _route_values(tables, cp, sources, found, choice, y_master) - supply_dual[found]
+                picked = found[gain > 1e-7]
+            history.append((round_, objective, certificate))
+            if cfg.log:
+                where = "master duals" if at_master else f"smoothed duals (mis-priced {mispriced})"
+                print(
+                    f"round {round_}: master {objective:.3f}, certificate {certificate:.3f} at {where}, "
+                    f"bound {bound:.3f}, {picked.size} routes"
+                )
+            if picked.size or at_master or bound - objective <= tolerance(bound):
+                break
+            y = y_master if mispriced + 1 == MAX_MISPRICES else alpha * centre + (1 - alpha) * y_master
+        converged = bound - objective <= tolerance(bound) or (picked.size == 0 and at_master)
+        if converged or time.perf_counter() - t0 > cfg.time_limit_s:
             break
     solve_s = time.perf_counter() - t0
     flows = np.asarray(h.getSolution().col_value)[energy.matrix.shape[1] :]
     owner = np.concatenate(route_source) if route_source else np.zeros(0, dtype=np.int64)
     by_class = np.bincount(sources.g_cls[sources.group[owner]], weights=flows, minlength=len(classes))
-    converged = bound - objective <= cfg.gap or picked.size == 0
     return Result(
         bound=bound,
         objective=objective,
         completed_by_class=[float(v) for v in by_class],
-        status=f"{status}, {'converged' if converged else 'stopped'} after {len(history)} rounds",
+        status=f"{status}, {'converged' if converged else 'stopped'} after {round_ + 1} rounds",
         solve_s=solve_s,
         details={
             "n_sources": sources.n_sources,
@@ -202,6 +236,28 @@ def solve_paths(
             "n_rows": n_rows,
         },
     )
+
+
+# at most this many pricings at smoothed duals per round before pricing at the master's own
+MAX_MISPRICES = 10
+
+
+def _route_values(
+    tables: StaticTables,
+    cp: Coupling,
+    sources: Sources,
+    found: np.ndarray,
+    choice: torch.Tensor,
+    y: np.ndarray,
+) -> np.ndarray:
+    """1 - the price at coupling duals ``y`` of the best route of each ``found`` source under ``choice``."""
+    if found.size == 0:
+        return np.zeros(0)
+    route, t, n, c = trace_routes(tables, sources, found, choice)
+    volume = sources.g_volume[sources.group[found]]
+    step, rows, vals = step_entries(cp, tables, t, n, c, volume[route])
+    y_all = np.concatenate((np.zeros(sources.n_sources), y))
+    return 1.0 - np.bincount(route[step], weights=y_all[rows] * vals, minlength=found.shape[0])
 
 
 def _add_routes(

@@ -39,6 +39,8 @@ class BoundConfig:
     window_share: float = 0.0
     solver: str = "ipx"
     gap: float = 0.01
+    rel_gap: float = 0.0
+    smoothing: float = 0.0
     max_rounds: int = 200
     time_limit_s: float = 3600.0
     mip_rel_gap: float = 0.0
@@ -52,6 +54,8 @@ class BoundConfig:
         )
         require(self.solver in SOLVERS, f"{path}.solver", self.solver, f"must be one of {SOLVERS}")
         require(self.gap >= 0, f"{path}.gap", self.gap, "must be >= 0")
+        require(0 <= self.rel_gap < 1, f"{path}.rel_gap", self.rel_gap, "must lie in [0, 1)")
+        require(0 <= self.smoothing < 1, f"{path}.smoothing", self.smoothing, "must lie in [0, 1)")
         require(self.max_rounds > 0, f"{path}.max_rounds", self.max_rounds, "must be a positive count")
         require(self.time_limit_s > 0, f"{path}.time_limit_s", self.time_limit_s, "must be > 0")
         require(0 <= self.mip_rel_gap < 1, f"{path}.mip_rel_gap", self.mip_rel_gap, "must lie in [0, 1)")

@@ -20,7 +20,6 @@ from hicms.experiment.identity import (
     job_identity,
     tle_digests,
 )
-from hicms.experiment.job import code_commit, run_point, running_code
 from hicms.experiment.reuse import finished_result, pending_jobs, reusable_result
 from hicms.experiment.spec import (
     DOMAIN_METRICS,
@@ -35,6 +34,19 @@ from hicms.experiment.spec import (
     point_of,
     sweep_jobs,
 )
+
+# the job runs trainings: importing it loads the learners, torchrl and the env, which the archive, the
+# identity and the report do not need, so it is imported when first asked for
+_FROM_JOB = ("code_commit", "run_point", "running_code")
+
+
+def __getattr__(name: str):
+    if name in _FROM_JOB:
+        from hicms.experiment import job
+
+        return getattr(job, name)
+    raise AttributeError(f"module 'hicms.experiment' has no attribute {name!r}")
+
 
 __all__ = [
     "DOMAIN_METRICS",

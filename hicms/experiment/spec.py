@@ -9,7 +9,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from hicms.config import CONF_DIR, build, expand_sweep, hydra_context, integer_key, require, to_container
-from hicms.evaluate import EPISODE_FIELDS
+from hicms.missions import EPISODE_FIELDS
 
 RESULT_FILE = "result.json"
 # x of a training curve: the training episode, read from the history instead of the configuration

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import filecmp
 import json
-import shutil
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
 from omegaconf import OmegaConf
 
+from hicms.atomic import write_with
 from hicms.config import ConfigError
 from hicms.experiment import (
     RESULT_FILE,
@@ -60,9 +60,9 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
             f"there ({len(taken)}, e.g. {taken[0]}); nothing was copied: archive the sweeps of each "
             f"machine (or part of a sweep) into a folder of their own, such as {Path(dest) / 'MACHINE'}"
         )
-    for path, target in copies:
+    for path, target in copies:  # each file whole or not at all: an interrupted archive leaves no torn file
         target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, target)
+        write_with(target, lambda fh, source=path: fh.write(source.read_bytes()))
     return len(copies)
 
 

@@ -14,12 +14,12 @@ import yaml
 from omegaconf import OmegaConf
 
 from hicms.config import ConfigError, expand_sweep
-from hicms.evaluate import EPISODE_FIELDS
 from hicms.experiment import (
     EPISODE_X,
     NOT_IDENTITY,
     RESULT_FILE,
 )
+from hicms.missions import EPISODE_FIELDS
 
 OK, FAILED, NO_RESULT, UNREADABLE, NOT_STARTED = (
     "ok",
