@@ -624,21 +624,6 @@ def plan_config(cfg: Any) -> PlanConfig:
     return build(PlanConfig, {k: to_container(cfg[k]) for k in keys if k in cfg}, "")
 
 
-def apply_runtime(cfg: Any) -> None:
-    """Process-wide settings of a run: torch's intra-op thread count."""
-    threads = cfg.get("torch_threads")
-    if threads is not None:
-        require(
-            isinstance(threads, int) and threads > 0,
-            "torch_threads",
-            threads,
-            "must be a positive count or null",
-        )
-        import torch
-
-        torch.set_num_threads(threads)
-
-
 @contextmanager
 def hydra_context():
     """Hydra initialised on the project's ``conf/`` outside a Hydra app, for ``hydra.compose``; yields its

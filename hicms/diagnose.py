@@ -19,11 +19,10 @@ from omegaconf import DictConfig
 
 from hicms.atomic import write_json
 from hicms.cli import hydra_task, run_entry_point
-from hicms.config import apply_runtime
 from hicms.env.cms_env import GROUPS, CmsEnv
 from hicms.env.structures import BMS_ACTIONS
 from hicms.evaluate import VIEWS, load_policy, make_eval_env, run_episodes
-from hicms.run_config import RunConfig, check_run, writable_file
+from hicms.run_config import RunConfig, apply_runtime, check_run, writable_file
 
 
 def action_kinds(env: CmsEnv, group: str, name: str) -> list[str]:
@@ -38,8 +37,8 @@ def action_kinds(env: CmsEnv, group: str, name: str) -> list[str]:
 
 def diagnose(cfg: Any, run: RunConfig | None = None) -> dict[str, Any]:
     run = run if run is not None else check_run(cfg, "diagnose")
-    apply_runtime(cfg)
-    env = make_eval_env(cfg, run)
+    apply_runtime(run)
+    env = make_eval_env(run)
     policy, record = load_policy(cfg, env, run)
     stages = [(g, "action") for g in GROUPS]
     if env.structure == "hierarchical":
@@ -79,9 +78,9 @@ def diagnose(cfg: Any, run: RunConfig | None = None) -> dict[str, Any]:
             idl = sum(e["cs_idl_use"][view]["idl"] for e in episodes)
             idl_use[view] = {"idl_share": idl / max(decisions, 1), "decisions": decisions}
     return {
-        "algorithm": cfg.algorithm.name,
-        "scenario": cfg.scenario.name,
-        "mode": cfg.mode.name,
+        "algorithm": run.algorithm.name,
+        "scenario": run.plan.scenario.name,
+        "mode": run.env.mode.name,
         **record,
         "episodes": len(episodes),
         "completed": [e["completed"] for e in episodes],

@@ -14,24 +14,24 @@ import torch
 from omegaconf import DictConfig
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from hicms.algorithms import build_agent
+from hicms.algorithms import agent_for
 from hicms.atomic import write_json
 from hicms.checkpoint import CheckpointError, check_evaluation, load_checkpoint, run_identity
 from hicms.cli import hydra_task, run_entry_point
-from hicms.config import apply_runtime
 from hicms.env import structures
-from hicms.env.cms_env import CmsEnv, env_from_config
+from hicms.env.cms_env import CmsEnv, env_for
 from hicms.missions import EPISODE_FIELDS
 from hicms.network.contact_plan import ContactPlan
-from hicms.run_config import RunConfig, check_run, writable_file
+from hicms.run_config import RunConfig, apply_runtime, check_run, writable_file
 from hicms.stats import mean_ci95
 
 # CS decisions with an IDL feasible, by whether a station was in view (the TMS unlearning diagnosis)
 VIEWS = ("no_station_in_view", "station_in_view")
 
 
-def make_eval_env(cfg: Any, run: RunConfig, plan: ContactPlan | None = None) -> CmsEnv:
-    return env_from_config(cfg, plan=plan, batch_size=run.eval.episodes, seed=run.eval.seed)
+def make_eval_env(run: RunConfig, plan: ContactPlan | None = None) -> CmsEnv:
+    """One scenario per evaluation episode, the first drawing seed ``eval.seed``."""
+    return env_for(run.plan, run.env, plan, run.root.device, run.eval.seed, batch_size=run.eval.episodes)
 
 
 def cs_idl_choice(env: CmsEnv, td) -> torch.Tensor | None:
@@ -125,7 +125,7 @@ def load_policy(cfg: Any, env: CmsEnv, run: RunConfig) -> tuple[Any, dict[str, A
     """The policy of ``cfg.algorithm`` on ``env`` (a rule, or a learned one from ``cfg.checkpoint``, which
     must come from a training of this configuration, but for the sections ``eval.allow_changed`` names), and
     what it records of the checkpoint (its path, the episodes it trained, every allowed change)."""
-    agent = build_agent(cfg, env)
+    agent = agent_for(run.algorithm, env, run.root.seed)
     if not run.algorithm.learned:
         return agent.policy, {}
     path = run.root.checkpoint
@@ -152,11 +152,11 @@ def evaluate(
     file is checked before and removed while the episodes run, so a failed evaluation leaves no older result
     in its place."""
     run = run if run is not None else check_run(cfg, "evaluate" if policy is None else "train")
-    apply_runtime(cfg)
+    apply_runtime(run)
     target = out if out is not None else run.eval.out
     if target is not None:
         writable_file("eval.out", target).unlink(missing_ok=True)
-    env = make_eval_env(cfg, run, plan)
+    env = make_eval_env(run, plan)
     # a standalone evaluation seeds its sampling with eval.seed; one that ends a training (``policy`` given)
     # goes on from the training's generator, which the training seed already fixes
     seed, record = None, {}
@@ -165,8 +165,8 @@ def evaluate(
         seed = run.eval.seed
     result = {
         "algorithm": run.algorithm.name,
-        "scenario": cfg.scenario.name,
-        "mode": cfg.mode.name,
+        "scenario": run.plan.scenario.name,
+        "mode": run.env.mode.name,
         "seed": run.root.seed,
         **record,
         **run_episodes(env, policy, run.eval.deterministic, seed=seed),

@@ -16,10 +16,9 @@ import hydra
 from omegaconf import DictConfig
 
 from hicms.cli import hydra_task, run_entry_point
-from hicms.config import apply_runtime
 from hicms.network.contact_plan import build_contact_plan
 from hicms.network.export import export_plan
-from hicms.run_config import check_run, writable_folder
+from hicms.run_config import apply_runtime, check_run, writable_folder
 
 log = logging.getLogger(__name__)
 
@@ -28,7 +27,7 @@ log = logging.getLogger(__name__)
 @hydra_task
 def main(cfg: DictConfig) -> None:
     run = check_run(cfg, "export")
-    apply_runtime(cfg)
+    apply_runtime(run)
     directory = writable_folder("export.dir", hydra.utils.to_absolute_path(run.export.dir))
     plan = build_contact_plan(run.plan, device=run.root.device).to("cpu")
     npz, txt, manifest = export_plan(plan, directory, cfg.scenario.name)

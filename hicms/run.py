@@ -18,10 +18,10 @@ from hicms.algorithms import RULE_BASED
 from hicms.atomic import atomic_open, write_json, write_text
 from hicms.checkpoint import CheckpointError
 from hicms.cli import hydra_task, run_entry_point
-from hicms.config import compose, plan_config
+from hicms.config import compose
 from hicms.evaluate import evaluate
 from hicms.network.contact_plan import build_contact_plan
-from hicms.run_config import check_run, writable_folder
+from hicms.run_config import RunConfig, check_run, writable_folder
 from hicms.train import train
 
 BASELINES_LEARNED = ("idms", "icms")
@@ -43,15 +43,22 @@ def user_config_dir() -> str | None:
     return next((s.path.removeprefix("file://") for s in sources if s.provider == "command-line"), None)
 
 
-def main_job(
-    cfg: DictConfig, out_root: Path, extra: list[str], config_dir: str | None = None
-) -> tuple[list[dict], dict]:
-    plan = build_contact_plan(plan_config(cfg))
+def own_run(cfg: DictConfig, out_root: Path) -> DictConfig:
+    """The run's configuration as ``make run`` trains it: into ``out_root/ALGORITHM``, resuming there."""
     cfg = copy.deepcopy(cfg)
     OmegaConf.set_struct(cfg, False)
     cfg.train.out_dir = str(out_root / cfg.algorithm.name)
     cfg.train.resume = True
-    summary = train(cfg, plan=plan)
+    return cfg
+
+
+def main_job(
+    cfg: DictConfig, run: RunConfig, out_root: Path, extra: list[str], config_dir: str | None = None
+) -> tuple[list[dict], dict]:
+    """Train ``cfg`` (``own_run``'s, checked as ``run``) and evaluate it beside the other algorithms on its
+    scenario, whose plan is built once."""
+    plan = build_contact_plan(run.plan)
+    summary = train(cfg, plan=plan, run=run)
     rows = [summary["eval"]]
     for name in BASELINES_LEARNED:
         ckpt = out_root / name / "checkpoint.pt"
@@ -105,19 +112,21 @@ def plot_training(history: list[dict], path: Path) -> None:
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
-    check_run(cfg, "run")
+    out_root = Path(hydra.utils.to_absolute_path("outputs/main"))
+    cfg = own_run(cfg, out_root)
+    run = check_run(cfg, "run")
     # the other algorithms' rows take the run's scenario and settings, not HICMS's own algorithm settings
     own = ("algorithm=", "algorithm.", "+algorithm.", "++algorithm.", "train.out_dir=")
     extra = [o for o in HydraConfig.get().overrides.task if not o.startswith(own)]
-    out_root = writable_folder("outputs/main", hydra.utils.to_absolute_path("outputs/main"))
+    writable_folder("outputs/main", out_root)
     for name in ("summary.md", "summary.json"):
         (out_root / name).unlink(missing_ok=True)
-    rows, summary = main_job(cfg, out_root, extra, user_config_dir())
+    rows, summary = main_job(cfg, run, out_root, extra, user_config_dir())
     text = table(rows)
     write_text(
         out_root / "summary.md",
-        f"# make run: {cfg.scenario.name}, mode {cfg.mode.name}, seed {cfg.seed}, "
-        f"{cfg.eval.episodes} evaluation episodes\n\n{text}\n",
+        f"# make run: {run.plan.scenario.name}, mode {run.env.mode.name}, seed {run.root.seed}, "
+        f"{run.eval.episodes} evaluation episodes\n\n{text}\n",
     )
     write_json(rows, out_root / "summary.json")
     plot = out_root / "hicms_training_mcr.png"
@@ -126,8 +135,8 @@ def main(cfg: DictConfig) -> None:
     print()
     print(text)
     print()
-    print(f"run folder:  {out_root / cfg.algorithm.name}  (checkpoint.pt, eval.json, train_summary.json)")
-    print(f"logs:        {out_root / cfg.algorithm.name / 'logs'}")
+    print(f"run folder:  {out_root / run.algorithm.name}  (checkpoint.pt, eval.json, train_summary.json)")
+    print(f"logs:        {out_root / run.algorithm.name / 'logs'}")
     print(f"plot:        {plot}")
     print(f"table:       {out_root / 'summary.md'}")
 

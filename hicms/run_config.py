@@ -154,6 +154,8 @@ class RunConfig:
     logger: LoggerConfig
     export: ExportConfig
     algorithm: Any  # hicms.algorithms.AlgorithmSpec
+    bound: Any  # hicms.bound.BoundConfig
+    experiment: Any  # hicms.experiment.ExperimentConfig, or None outside a sweep
 
 
 # every top-level key of conf/config.yaml and its groups; hydra's own section is not part of a task's config
@@ -206,13 +208,15 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
         logger=build(LoggerConfig, section(cfg, "logger"), "logger"),
         export=build(ExportConfig, section(cfg, "export"), "export"),
         algorithm=spec,
+        bound=None,
+        experiment=None,
     )
     from hicms.bound import BoundConfig
     from hicms.experiment import ExperimentConfig, experiment_config
 
-    build(BoundConfig, section(cfg, "bound"), "bound")
+    run.bound = build(BoundConfig, section(cfg, "bound"), "bound")
     if entry == "experiment" or OmegaConf.select(cfg, "experiment.name", default=None) is not None:
-        experiment_config(cfg)
+        run.experiment = experiment_config(cfg)
     else:
         known = set(ExperimentConfig.__dataclass_fields__)
         extra = sorted(set(section(cfg, "experiment") or {}) - known)
@@ -256,6 +260,14 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
             f"algorithm={spec.name}",
         )
     return run
+
+
+def apply_runtime(run: RunConfig) -> None:
+    """Process-wide settings of a run: torch's intra-op thread count (null keeps torch's)."""
+    if run.root.torch_threads is not None:
+        import torch
+
+        torch.set_num_threads(run.root.torch_threads)
 
 
 def check_device(device: str) -> None:

@@ -17,16 +17,16 @@ import torch
 from omegaconf import DictConfig
 from torchrl.collectors import Collector
 
-from hicms.algorithms import build_agent
+from hicms.algorithms import agent_for
 from hicms.atomic import remove_stale_temps, write_json
 from hicms.checkpoint import CheckpointError, check_resume, load_checkpoint, run_identity, save_checkpoint
 from hicms.cli import hydra_task, run_entry_point
-from hicms.config import ConfigError, apply_runtime
-from hicms.env.cms_env import env_from_config
+from hicms.config import ConfigError
+from hicms.env.cms_env import env_for
 from hicms.evaluate import evaluate
 from hicms.loggers import RunLog, csv_scalar_dir, make_logger, trim_csv_logs
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
-from hicms.run_config import RunConfig, check_run, writable_file, writable_folder
+from hicms.run_config import RunConfig, apply_runtime, check_run, writable_file, writable_folder
 
 TRAIN_SEED_STRIDE = 1_000_000  # training episodes of seed s draw missions from seeds s * stride + i
 CHECKPOINT = "checkpoint.pt"
@@ -34,9 +34,9 @@ CHECKPOINT = "checkpoint.pt"
 RESULTS = ("eval.json", "train_summary.json")
 
 
-def resolve_run_dir(cfg: Any) -> Path:
-    if cfg.train.get("out_dir"):
-        return Path(cfg.train.out_dir)
+def resolve_run_dir(run: RunConfig) -> Path:
+    if run.train.out_dir:
+        return Path(run.train.out_dir)
     from hydra.core.hydra_config import HydraConfig
 
     if HydraConfig.initialized():
@@ -47,7 +47,7 @@ def resolve_run_dir(cfg: Any) -> Path:
 def prepare_run_dir(cfg: Any, run: RunConfig) -> tuple[Path, dict[str, Any] | None]:
     """The run folder, checked writable and cleared of what an earlier or interrupted run left there, and the
     checkpoint to resume (None to start afresh). A folder holding another run's checkpoint is refused."""
-    run_dir = writable_folder("train.out_dir", resolve_run_dir(cfg))
+    run_dir = writable_folder("train.out_dir", resolve_run_dir(run))
     eval_out = run.eval.out
     if eval_out is not None:
         writable_file("eval.out", eval_out)
@@ -83,15 +83,15 @@ def prepare_run_dir(cfg: Any, run: RunConfig) -> tuple[Path, dict[str, Any] | No
 def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = None) -> dict[str, Any]:
     """Train ``cfg.algorithm`` and return a summary (run folder, episodes, timings, final evaluation)."""
     run = run if run is not None else check_run(cfg, "train")
-    apply_runtime(cfg)
+    apply_runtime(run)
     name = run.algorithm.name
     run_dir, payload = prepare_run_dir(cfg, run)
     seed = run.root.seed
     torch.manual_seed(seed)
     plan = plan if plan is not None else build_contact_plan(run.plan)
     n_envs = run.train.envs
-    env = env_from_config(cfg, plan=plan, batch_size=n_envs, seed=seed * TRAIN_SEED_STRIDE)
-    agent = build_agent(cfg, env)
+    env = env_for(run.plan, run.env, plan, run.root.device, seed * TRAIN_SEED_STRIDE, batch_size=n_envs)
+    agent = agent_for(run.algorithm, env, seed)
     learner = agent.learner
     identity = run_identity(cfg)
     rounds_total = run.train.rounds
@@ -109,7 +109,7 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
         trained_s = float(payload["progress"].get("train_s", 0.0))  # time of the interrupted session(s)
         history = payload["history"]
         log_rows = payload["progress"]["log_rows"]
-    exp_name = f"{name}-{cfg.scenario.name}-{cfg.mode.name}-s{seed}"
+    exp_name = f"{name}-{run.plan.scenario.name}-{run.env.mode.name}-s{seed}"
     trim_csv_logs(csv_scalar_dir(run_dir, exp_name), log_rows)
     log = RunLog(make_logger(cfg, run_dir, exp_name=exp_name), log_rows)
 
@@ -124,7 +124,7 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
                 frames_per_batch=minibatch * n_envs,
                 total_frames=remaining * slots * n_envs,
             )
-        bar = _progress(cfg, rounds_total * n_envs, rounds_done * n_envs)
+        bar = _progress(run, rounds_total * n_envs, rounds_done * n_envs)
         for batch in collector:
             logs = learner.update(batch)
             updates += 1
@@ -187,12 +187,12 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
     return summary
 
 
-def _progress(cfg: Any, total: int, done: int):
-    if not cfg.train.progress:
+def _progress(run: RunConfig, total: int, done: int):
+    if not run.train.progress:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=done, desc=f"{cfg.algorithm.name} {cfg.scenario.name}", unit="ep")
+    return tqdm(total=total, initial=done, desc=f"{run.algorithm.name} {run.plan.scenario.name}", unit="ep")
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")

@@ -144,7 +144,7 @@ def test_output_paths_are_checked_before_the_training(tmp_path, small_plan, key,
     a_file.write_text("not a folder")
     value = {"file": a_file, "folder": tmp_path, "below a file": a_file / "eval.json"}[kind]
     overrides = [*SMALL, "train.episodes=2", f"train.out_dir={tmp_path / 'run'}", f"{key}={value}"]
-    monkeypatch.setattr("hicms.train.env_from_config", _no_work)
+    monkeypatch.setattr("hicms.train.env_for", _no_work)
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         train(compose(overrides), plan=small_plan)
 
@@ -380,7 +380,7 @@ def test_a_training_removes_the_results_it_will_replace(tmp_path, small_plan, mo
     def fails(*args, **kwargs):
         raise RuntimeError("the training died")
 
-    monkeypatch.setattr("hicms.train.build_agent", fails)
+    monkeypatch.setattr("hicms.train.agent_for", fails)
     with pytest.raises(RuntimeError):
         train(compose([*SMALL, "train.episodes=2", f"train.out_dir={tmp_path}"]), plan=small_plan)
     assert not (tmp_path / "eval.json").exists() and not (tmp_path / "train_summary.json").exists()

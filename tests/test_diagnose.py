@@ -54,7 +54,7 @@ def test_every_evaluation_episode_counts_its_cs_idl_decisions():
     from hicms.run_config import check_run
 
     cfg = compose([*SHORT, "algorithm=bts"])
-    env = make_eval_env(cfg, check_run(cfg, "evaluate"))
+    env = make_eval_env(check_run(cfg, "evaluate"))
     feasible = env.tables.feasible[:, env.group_index["cs"]]  # [T, n_cs, L + 2]
     idl_ok = structures.idl_columns(feasible, env.n_aux).any(-1)
     expected = {

@@ -96,18 +96,24 @@ class Agent:
 
 
 def build_agent(cfg: Any, env) -> Agent:
-    """The policy of ``cfg.algorithm`` for ``env`` (untrained for learned algorithms)."""
-    name = check_algorithm(cfg)
-    if name in LEARNED:
+    """The policy of a composed config's algorithm for ``env`` (untrained for learned algorithms); the entry
+    points build theirs from their checked run configuration (``agent_for``)."""
+    return agent_for(algorithm_spec(cfg), env, integer_key(cfg, "seed", minimum=0))
+
+
+def agent_for(spec: AlgorithmSpec, env, seed: int) -> Agent:
+    """The policy of the checked algorithm ``spec`` for ``env``; a rule's random choices are seeded with
+    ``seed``."""
+    if spec.learned:
         from hicms.algorithms.a2c import MultiStageA2C
 
-        learner = MultiStageA2C(env.stages(), a2c_config(cfg)).to(env.device)
-        return Agent(name, learner.policy, learner)
-    if name == "cgr":
+        learner = MultiStageA2C(env.stages(), spec.a2c).to(env.device)
+        return Agent(spec.name, learner.policy, learner)
+    if spec.name == "cgr":
         from hicms.algorithms.cgr import CgrPolicy
 
-        return Agent(name, CgrPolicy(env))
+        return Agent(spec.name, CgrPolicy(env))
     from hicms.algorithms.rules import MaskedRulePolicy
 
-    generator = torch.Generator(device=env.device).manual_seed(integer_key(cfg, "seed", minimum=0))
-    return Agent(name, MaskedRulePolicy(env.stages(), cfg.algorithm.rule, generator))
+    generator = torch.Generator(device=env.device).manual_seed(seed)
+    return Agent(spec.name, MaskedRulePolicy(env.stages(), spec.rule, generator))

@@ -12,7 +12,7 @@ import torch
 from omegaconf import DictConfig
 
 from hicms.atomic import write_json
-from hicms.bound import bound_config, episode_bound
+from hicms.bound import episode_bound
 from hicms.cli import hydra_task, run_entry_point
 
 
@@ -21,20 +21,20 @@ from hicms.cli import hydra_task, run_entry_point
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
-    from hicms.env.cms_env import env_from_config
+    from hicms.env.cms_env import env_for
     from hicms.run_config import check_run, writable_file
 
-    seed = check_run(cfg, "bound").root.seed
-    options = bound_config(cfg)
+    run = check_run(cfg, "bound")
+    seed, options = run.root.seed, run.bound
     out = Path(options.out) if options.out else Path(HydraConfig.get().runtime.output_dir) / "bound.json"
     writable_file("bound.out", out).unlink(missing_ok=True)
     torch.set_grad_enabled(False)
     t0 = time.perf_counter()
-    env = env_from_config(cfg, batch_size=1, seed=seed)
+    env = env_for(run.plan, run.env, None, run.root.device, seed, batch_size=1)
     env.reset(seed=seed)
     result: dict[str, Any] = {
-        "scenario": str(cfg.scenario.name),
-        "mode": str(cfg.mode.name),
+        "scenario": run.plan.scenario.name,
+        "mode": run.env.mode.name,
         "seed": seed,
         "method": options.method,
     }

@@ -27,7 +27,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Binary, Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from hicms.config import ConfigError, EnvSetup, compose, env_setup, integer_key, plan_config
+from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, integer_key, plan_config
 from hicms.env import dynamics, structures
 from hicms.env.faults import EpisodeFaults, draw_faults, realize
 from hicms.env.tables import LinkTables, StaticTables, build_tables
@@ -706,26 +706,38 @@ def env_from_config(
     batch_size: int | None = None,
     seed: int | None = None,
 ) -> CmsEnv:
-    """The environment a composed config describes; ``plan`` (built from an equal scenario) is reused."""
-    setup = env_setup(cfg)
-    if batch_size is not None:
-        if batch_size <= 0:
-            raise ConfigError(f"batch_size={batch_size!r}: must be a positive count")
-        setup.env.batch_size = batch_size
-    plan_cfg = plan_config(cfg)
-    if plan is None:
-        plan = build_contact_plan(plan_cfg, device="cpu")
-    antennas = cfg.ground.get("antennas_per_station") if "ground" in cfg else None
+    """The environment a composed config describes (tests, notebooks; the entry points build theirs from
+    their checked run configuration, ``env_for``); ``plan`` (built from an equal scenario) is reused."""
     device = device or cfg.get("device", "cpu")
     if str(device).startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError(f"device={device!r}: CUDA is not available on this machine")
     if seed is None:
         seed = integer_key(cfg, "seed", minimum=0) if "seed" in cfg else 0
+    return env_for(plan_config(cfg), env_setup(cfg), plan, device, seed, batch_size)
+
+
+def env_for(
+    plan_cfg: PlanConfig,
+    setup: EnvSetup,
+    plan: ContactPlan | None,
+    device: str,
+    seed: int,
+    batch_size: int | None = None,
+) -> CmsEnv:
+    """The environment of checked sections: the scenario's ``plan_cfg`` (its plan built unless ``plan``, of
+    an equal scenario, is given) and the env ``setup``, ``batch_size`` scenarios side by side (default
+    ``env.batch_size``)."""
+    if batch_size is not None:
+        if batch_size <= 0:
+            raise ConfigError(f"batch_size={batch_size!r}: must be a positive count")
+        setup = dataclasses.replace(setup, env=dataclasses.replace(setup.env, batch_size=batch_size))
+    if plan is None:
+        plan = build_contact_plan(plan_cfg, device="cpu")
     return CmsEnv(
         plan,
         setup,
         device=device,
         seed=seed,
-        antennas_per_station=antennas,
+        antennas_per_station=plan_cfg.ground.antennas_per_station,
         domains=list(plan_cfg.scenario.domains.values()),
     )

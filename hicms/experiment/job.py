@@ -11,7 +11,6 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hicms.algorithms import LEARNED
 from hicms.atomic import write_json
 from hicms.config import CONF_DIR
 from hicms.evaluate import evaluate
@@ -96,15 +95,15 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
     }
     try:
         record.update(point_of(cfg))
-        name = check_run(cfg, "experiment").algorithm.name  # every section is checked before any work
         cfg = OmegaConf.merge(
             cfg, {"eval": {"seed": effective_eval_seed(cfg)}, "train": {"out_dir": str(job_dir)}}
         )
-        if name in LEARNED:
-            summary = train(cfg)
+        run = check_run(cfg, "experiment")  # every section, once, before any work
+        if run.algorithm.learned:
+            summary = train(cfg, run=run)
             evaluation, history, train_s = summary["eval"], summary["history"], summary["train_s"]
         else:
-            evaluation, history, train_s = evaluate(cfg), None, 0.0
+            evaluation, history, train_s = evaluate(cfg, run=run), None, 0.0
     except BaseException as err:
         record.update(
             status="failed",
