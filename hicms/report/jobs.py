@@ -15,9 +15,9 @@ from omegaconf import OmegaConf
 
 from hicms.config import ConfigError, expand_sweep
 from hicms.experiment import (
-    EPISODE_X,
     NOT_IDENTITY,
     RESULT_FILE,
+    point_of,
 )
 from hicms.missions import EPISODE_FIELDS
 
@@ -114,27 +114,13 @@ def _sweep_of(root: Path, job_dir: Path) -> str:
 
 
 def _from_config(path: Path) -> dict[str, Any]:
-    """Algorithm, seed, x and panel values from a job's saved .hydra/config.yaml (jobs without a result)."""
+    """Algorithm, seed, x and panel values from a job's saved .hydra/config.yaml (jobs without a result), as
+    the job itself records them (``point_of``)."""
     try:
-        cfg = OmegaConf.load(path)
-        exp = cfg.get("experiment") or {}
-
-        def select(key: str | None) -> Any:
-            if key is None or key == EPISODE_X:
-                return None
-            node = OmegaConf.create({"v": OmegaConf.select(cfg, key)})
-            return OmegaConf.to_container(node, resolve=True)["v"]
-
-        return {
-            "experiment": exp.get("name"),
-            "algorithm": OmegaConf.select(cfg, "algorithm.name"),
-            "seed": OmegaConf.select(cfg, "seed"),
-            "x": select(exp.get("x")),
-            "panel": select(exp.get("panel")),
-            "spec": OmegaConf.to_container(exp, resolve=True),
-        }
+        point = point_of(OmegaConf.load(path))
     except Exception:  # a damaged config still leaves the overrides to go by
         return {}
+    return {k: point[k] for k in POINT_FIELDS}
 
 
 POINT_FIELDS = ("experiment", "algorithm", "seed", "x", "panel", "spec")
