@@ -18,9 +18,9 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
 from hicms.config import compose
+from hicms.experiment.train import build_agent, env_from_config
 from hicms.network.contact_plan import build_contact_plan
 from hicms.run_config import check_run
-from hicms.train import build_agent, env_from_config
 
 
 def collect(env, agent, slots: int) -> tuple[dict[str, float], list]:

@@ -23,9 +23,9 @@ from hicms.algorithms.a2c import (
 from hicms.config import ConfigError, compose, plan_config
 from hicms.env import make_env
 from hicms.env.structures import Stage
+from hicms.experiment.train import train
 from hicms.models import make_policy
 from hicms.network.contact_plan import build_contact_plan
-from hicms.train import train
 
 # survivals of 4 and 6 slots: the store-and-forward credit has L = 5 lags, under one 6-slot window
 SHORT_LIVED = [

@@ -17,10 +17,10 @@ from conftest import SMALL
 from hicms.atomic import write_json
 from hicms.checkpoint import CheckpointError
 from hicms.config import ConfigError, compose, plan_config
-from hicms.evaluate import evaluate
+from hicms.experiment.evaluate import evaluate
+from hicms.experiment.train import train
 from hicms.network.contact_plan import build_contact_plan
 from hicms.run_config import check_run
-from hicms.train import train
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -144,7 +144,7 @@ def test_output_paths_are_checked_before_the_training(tmp_path, small_plan, key,
     a_file.write_text("not a folder")
     value = {"file": a_file, "folder": tmp_path, "below a file": a_file / "eval.json"}[kind]
     overrides = [*SMALL, "train.episodes=2", f"train.out_dir={tmp_path / 'run'}", f"{key}={value}"]
-    monkeypatch.setattr("hicms.train.env_for", _no_work)
+    monkeypatch.setattr("hicms.experiment.train.env_for", _no_work)
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         train(compose(overrides), plan=small_plan)
 
@@ -329,7 +329,7 @@ def test_an_interrupted_run_resumes_with_each_log_step_once(tmp_path, small_plan
     train(compose([*SMALL, "train.episodes=6", f"train.out_dir={straight}"]), plan=small_plan)
 
     cut = tmp_path / "cut"
-    import hicms.train as train_module
+    import hicms.experiment.train as train_module
 
     real_save, calls = train_module.save_checkpoint, []
 
@@ -367,7 +367,7 @@ def test_a_failed_evaluation_leaves_no_older_result(tmp_path, small_plan, monkey
     def fails(*args, **kwargs):
         raise RuntimeError("the evaluation died")
 
-    monkeypatch.setattr("hicms.evaluate.run_episodes", fails)
+    monkeypatch.setattr("hicms.experiment.evaluate.run_episodes", fails)
     with pytest.raises(RuntimeError):
         evaluate(compose([*SMALL[:2], "algorithm=ncms", f"eval.out={out}"]), plan=small_plan)
     assert not out.exists()
@@ -380,7 +380,7 @@ def test_a_training_removes_the_results_it_will_replace(tmp_path, small_plan, mo
     def fails(*args, **kwargs):
         raise RuntimeError("the training died")
 
-    monkeypatch.setattr("hicms.train.agent_for", fails)
+    monkeypatch.setattr("hicms.experiment.train.agent_for", fails)
     with pytest.raises(RuntimeError):
         train(compose([*SMALL, "train.episodes=2", f"train.out_dir={tmp_path}"]), plan=small_plan)
     assert not (tmp_path / "eval.json").exists() and not (tmp_path / "train_summary.json").exists()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from hicms.config import ConfigError, compose
-from hicms.diagnose import diagnose
+from hicms.experiment.diagnose import diagnose
 
 SHORT = ["scenario=k3", "time.n_slots=12", "eval.episodes=2"]
 
@@ -38,7 +38,7 @@ def test_a_learned_algorithm_without_checkpoint_is_refused():
 
 def test_a_standalone_evaluation_repeats_its_sampled_actions():
     """BTS samples its actions: two standalone evaluations must still give the same episodes."""
-    from hicms.evaluate import evaluate
+    from hicms.experiment.evaluate import evaluate
 
     cfg = compose([*SHORT, "algorithm=bts"])
     first, second = evaluate(cfg), evaluate(cfg)
@@ -50,7 +50,7 @@ def test_every_evaluation_episode_counts_its_cs_idl_decisions():
     """The decisions with an IDL feasible are fixed by the plan (the same in every episode): per slot, the CSs
     with an IDL partner in reach, split by whether a station is in view; BTS takes some of them."""
     from hicms.env import structures
-    from hicms.evaluate import evaluate, make_eval_env
+    from hicms.experiment.evaluate import evaluate, make_eval_env
     from hicms.run_config import check_run
 
     cfg = compose([*SHORT, "algorithm=bts"])

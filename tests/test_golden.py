@@ -61,7 +61,7 @@ def training_summary(tmp: Path) -> dict[str, list[float]]:
     arithmetic rounds differently on CPUs with other vector units (AVX-512 or not), so training is pinned to a
     relative 1e-5 (``TRAINING_RTOL``) rather than bit for bit; the rollouts are pinned bit for bit."""
     from hicms.config import compose
-    from hicms.train import train
+    from hicms.experiment.train import train
 
     cfg = compose(
         [

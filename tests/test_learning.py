@@ -15,10 +15,10 @@ from hicms.algorithms.a2c import A2CConfig, StageLearner
 from hicms.checkpoint import CheckpointError
 from hicms.config import ConfigError, compose, plan_config
 from hicms.env import make_env
-from hicms.evaluate import evaluate
+from hicms.experiment.evaluate import evaluate
+from hicms.experiment.train import train
 from hicms.models import FourBranchNet, make_actor
 from hicms.network.contact_plan import build_contact_plan
-from hicms.train import train
 
 
 @pytest.mark.parametrize("algorithm", ALGORITHMS)

@@ -1,4 +1,6 @@
-"""One point of a paper experiment: the job that Hydra multirun sweeps (conf/experiment/*.yaml).
+"""Experiments and their apps: the training (``train``), the evaluation (``evaluate``), the action-share
+diagnosis (``diagnose``), ``make run``'s main job (``run``), and one point of a paper experiment, the job that
+Hydra multirun sweeps (conf/experiment/*.yaml).
 
 Learned algorithms train (the job's folder is the run folder) and are evaluated; rule-based ones are
 evaluated. Either way the job leaves ``result.json`` in its folder: the evaluation, the training history (MCR

@@ -13,12 +13,12 @@ from omegaconf import DictConfig, OmegaConf
 
 from hicms.atomic import write_json
 from hicms.config import CONF_DIR
-from hicms.evaluate import evaluate
+from hicms.experiment.evaluate import evaluate
 from hicms.experiment.identity import effective_eval_seed, job_identity
 from hicms.experiment.reuse import finished_result, reusable_result
 from hicms.experiment.spec import RESULT_FILE, point_of
+from hicms.experiment.train import train
 from hicms.run_config import check_run
-from hicms.train import train
 
 
 def code_commit() -> str | None:
