@@ -1,4 +1,8 @@
-"""Versions that outputs record: the package's, and the results version that job identities carry."""
+"""Versions that outputs record: the package's, the results version that job identities carry, and the git
+commit of the code that ran."""
+
+import subprocess
+from pathlib import Path
 
 __version__ = "0.1.0"
 
@@ -6,3 +10,34 @@ __version__ = "0.1.0"
 # results recorded under another version are never reused (``hicms.experiment.job_identity``), and no
 # checkpoint of another version is resumed or evaluated (``hicms.checkpoint.run_identity``).
 RESULTS_VERSION = 1
+
+
+def code_commit() -> str | None:
+    """The git commit of the code that runs, marked when its working tree has changes; None outside a git
+    checkout. Recorded in every result, so a report of archived runs can name the code that made them."""
+    repo = Path(__file__).resolve().parent.parent
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=repo,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return f"{head} (with uncommitted changes)" if dirty else head
+
+
+_RUNNING_CODE: list[str | None] = []
+
+
+def running_code() -> str | None:
+    """The commit of the code this process runs: ``code_commit()`` when it first asks, not at each job (a
+    sweep's process keeps the modules it imported while the checkout moves on)."""
+    if not _RUNNING_CODE:
+        _RUNNING_CODE.append(code_commit())
+    return _RUNNING_CODE[0]

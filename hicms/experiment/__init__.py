@@ -36,10 +36,11 @@ from hicms.experiment.spec import (
     point_of,
     sweep_jobs,
 )
+from hicms.version import code_commit, running_code
 
 # the job runs trainings: importing it loads the learners, torchrl and the env, which the archive, the
 # identity and the report do not need, so it is imported when first asked for
-_FROM_JOB = ("code_commit", "run_point", "running_code")
+_FROM_JOB = ("run_point",)
 
 
 def __getattr__(name: str):

@@ -3,7 +3,6 @@ finished result of the same identity (its own, or an archive's)."""
 
 from __future__ import annotations
 
-import subprocess
 import time
 import traceback
 from pathlib import Path
@@ -12,44 +11,13 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from hicms.atomic import write_json
-from hicms.config import CONF_DIR
 from hicms.experiment.evaluate import evaluate
 from hicms.experiment.identity import effective_eval_seed, job_identity
 from hicms.experiment.reuse import finished_result, reusable_result
 from hicms.experiment.spec import RESULT_FILE, point_of
 from hicms.experiment.train import train
 from hicms.run_config import check_run
-
-
-def code_commit() -> str | None:
-    """The git commit of the code that runs, marked when its working tree has changes; None outside a git
-    checkout. Recorded in every result, so a report of archived runs can name the code that made them."""
-    repo = CONF_DIR.parent
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=repo,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    return f"{head} (with uncommitted changes)" if dirty else head
-
-
-_RUNNING_CODE: list[str | None] = []
-
-
-def running_code() -> str | None:
-    """The commit of the code this process runs: ``code_commit()`` when it first asks, not at each job (a
-    sweep's process keeps the modules it imported while the checkout moves on)."""
-    if not _RUNNING_CODE:
-        _RUNNING_CODE.append(code_commit())
-    return _RUNNING_CODE[0]
+from hicms.version import running_code
 
 
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
