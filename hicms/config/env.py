@@ -1,0 +1,277 @@
+"""The environment's configuration: mission generation and priorities, the modes, resources, the env's
+readings and faults."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from hicms.config.base import MISSION_TYPES, build, require, to_container
+
+PRIORITY_ATTRIBUTES = ("delay_tolerance", "arrival_rate", "data_volume")
+
+
+@dataclass
+class PriorityConfig:
+    attribute_order: list[str] = field(default_factory=lambda: list(PRIORITY_ATTRIBUTES))
+    values: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def validate(self, path: str) -> None:
+        require(
+            sorted(self.attribute_order) == sorted(PRIORITY_ATTRIBUTES),
+            f"{path}.attribute_order",
+            self.attribute_order,
+            f"must order exactly {PRIORITY_ATTRIBUTES}",
+        )
+        require(
+            sorted(self.values) == sorted(MISSION_TYPES),
+            f"{path}.values",
+            sorted(self.values),
+            f"needs values for exactly {MISSION_TYPES}",
+        )
+        for kind in MISSION_TYPES:
+            got = self.values[kind]
+            require(
+                sorted(got) == sorted(PRIORITY_ATTRIBUTES),
+                f"{path}.values.{kind}",
+                got,
+                f"needs exactly {PRIORITY_ATTRIBUTES}",
+            )
+            for name, value in got.items():
+                require(
+                    0.0 <= value < math.inf,
+                    f"{path}.values.{kind}.{name}",
+                    value,
+                    "must be a finite number >= 0 (higher is more urgent)",
+                )
+
+
+@dataclass
+class MissionGenConfig:
+    generation: str = "poisson"  # poisson | exact
+    priority: PriorityConfig = field(default_factory=PriorityConfig)
+
+    def validate(self, path: str) -> None:
+        require(
+            self.generation in ("poisson", "exact"),
+            f"{path}.generation",
+            self.generation,
+            "must be 'poisson' or 'exact'",
+        )
+
+
+@dataclass
+class BurstConfig:
+    enabled: bool = False
+    share: float = 0.0
+    rate_per_sat_slot: float | None = None
+    rate_on_top: bool = False
+    survival_slots: int = 3
+    volume_gbit: float = 1.0
+
+    def validate(self, path: str) -> None:
+        require(0.0 <= self.share <= 1.0, f"{path}.share", self.share, "a share must lie in [0, 1]")
+        if self.rate_per_sat_slot is not None:
+            require(
+                self.rate_per_sat_slot >= 0,
+                f"{path}.rate_per_sat_slot",
+                self.rate_per_sat_slot,
+                "a rate must be >= 0",
+            )
+        require(self.survival_slots > 0, f"{path}.survival_slots", self.survival_slots, "must be > 0")
+        require(self.volume_gbit > 0, f"{path}.volume_gbit", self.volume_gbit, "must be > 0")
+
+
+@dataclass
+class ModeConfig:
+    name: str = "common"
+    burst: BurstConfig = field(default_factory=BurstConfig)
+
+
+@dataclass
+class ResourceConfig:
+    ncs_storage_gbit: float = 60.0
+    cs_storage_gbit: float = 120.0
+    ncs_battery_kj: float = 100.0
+    cs_battery_kj: float = 200.0
+    sgl_tx_power_w: float = 20.0
+    isl_tx_power_w: float = 20.0
+    rx_power_w: float = 10.0
+    nominal_power_w: float = 5.0
+    harvest_power_w: float = 20.0
+    depth_of_discharge: float = 0.75
+    initial_battery_fraction: float = 1.0
+
+    def validate(self, path: str) -> None:
+        for name in ("ncs_storage_gbit", "cs_storage_gbit", "ncs_battery_kj", "cs_battery_kj"):
+            require(getattr(self, name) > 0, f"{path}.{name}", getattr(self, name), "a capacity must be > 0")
+        for name in ("sgl_tx_power_w", "isl_tx_power_w", "rx_power_w", "nominal_power_w", "harvest_power_w"):
+            require(getattr(self, name) >= 0, f"{path}.{name}", getattr(self, name), "a power must be >= 0")
+        require(
+            0.0 < self.depth_of_discharge <= 1.0,
+            f"{path}.depth_of_discharge",
+            self.depth_of_discharge,
+            "must lie in (0, 1]",
+        )
+        require(
+            0.0 <= self.initial_battery_fraction <= 1.0,
+            f"{path}.initial_battery_fraction",
+            self.initial_battery_fraction,
+            "must lie in [0, 1]",
+        )
+
+    def check_volume_fits(
+        self, key: str, volume_gbit: float, domain: str, has_cs: bool, has_ncs: bool
+    ) -> None:
+        """Refuse a mission volume above the storage of a satellite of ``domain`` that it may arise on (the
+        domain holds cross-domain satellites if ``has_cs``, others if ``has_ncs``): each such mission would be
+        dropped on arrival (eq. Storage)."""
+        stores = [(self.ncs_storage_gbit, "non-cross-domain")] if has_ncs else []
+        stores += [(self.cs_storage_gbit, "cross-domain")] if has_cs else []
+        storage, kind = min(stores)
+        require(
+            volume_gbit <= storage,
+            key,
+            volume_gbit,
+            f"must be <= {storage:g} Gbit, the storage of domain {domain}'s {kind} satellites (NCS: "
+            f"resources.ncs_storage_gbit={self.ncs_storage_gbit:g}, CS: resources.cs_storage_gbit="
+            f"{self.cs_storage_gbit:g}): a larger mission is dropped on arrival",
+        )
+
+
+ACTION_STRUCTURES = ("hierarchical", "independent", "direct", "flat")
+
+
+TMS_STATES = ("mean", "own_and_mean")
+REWARDS = ("individual", "team")
+RELAY_CREDITS = ("unconditional", "none", "same_slot", "store_forward")
+TMS_AUX_WHEN = ("always", "no_station")
+
+
+@dataclass
+class EnvConfig:
+    batch_size: int = 1
+    action_structure: str = "hierarchical"
+    reward_scale_gbit: float = 6.0
+    # raise on an out-of-range or masked action (a check per step); false trusts the policy
+    check_actions: bool = True
+    # the CS's TMS state: "mean" (the paper: mean of the BMS joint state, then the IDL partners) or
+    # "own_and_mean" (the CS's own state first, so the TMS sees whether it can downlink itself)
+    tms_state: str = "mean"
+    # "individual" (the paper: each agent's own Pr - Pe) or "team" (every agent gets the scenario's delivered
+    # minus rejected volume per satellite: a shared reward that charges each agent for congestion it causes)
+    reward: str = "individual"
+    # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md): "store_forward" (the credit of a later
+    # downlink by the chosen relay, under the paper's conditions, is paid to the relay decision that earned
+    # it), "same_slot" (a relay that downlinks sends on what it accepted in the same slot; the sender is
+    # credited under the paper's conditions), "none" (the paper's X~ under one hop per slot) or
+    # "unconditional" (an origin is credited with every relayed mission of its that anyone downlinks)
+    relay_credit: str = "store_forward"
+    # when the TMS may choose an auxiliary domain: "no_station" (only when the CS itself has no station in
+    # view) or "always" (whenever its IDL is feasible)
+    tms_aux_when: str = "no_station"
+
+    def validate(self, path: str) -> None:
+        require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")
+        require(
+            self.action_structure in ACTION_STRUCTURES,
+            f"{path}.action_structure",
+            self.action_structure,
+            f"must be one of {ACTION_STRUCTURES}",
+        )
+        require(
+            self.reward_scale_gbit > 0, f"{path}.reward_scale_gbit", self.reward_scale_gbit, "must be > 0"
+        )
+        require(
+            self.tms_state in TMS_STATES, f"{path}.tms_state", self.tms_state, f"must be one of {TMS_STATES}"
+        )
+        require(self.reward in REWARDS, f"{path}.reward", self.reward, f"must be one of {REWARDS}")
+        require(
+            self.relay_credit in RELAY_CREDITS,
+            f"{path}.relay_credit",
+            self.relay_credit,
+            f"must be one of {RELAY_CREDITS}",
+        )
+        require(
+            self.tms_aux_when in TMS_AUX_WHEN,
+            f"{path}.tms_aux_when",
+            self.tms_aux_when,
+            f"must be one of {TMS_AUX_WHEN}",
+        )
+
+
+@dataclass
+class OutageConfig:
+    """A two-state (up / down) Markov process per element and slot: up spells last ``mean_up_h`` hours and
+    down spells ``mean_down_min`` minutes on average (geometric in slots); ``mean_up_h = 0`` never fails."""
+
+    mean_up_h: float = 0.0
+    mean_down_min: float = 30.0
+
+    def validate(self, path: str) -> None:
+        require(self.mean_up_h >= 0, f"{path}.mean_up_h", self.mean_up_h, "must be >= 0 (0: never fails)")
+        require(self.mean_down_min > 0, f"{path}.mean_down_min", self.mean_down_min, "must be > 0 minutes")
+
+
+@dataclass
+class RainConfig:
+    """Rain fade per station: a two-state (clear / rain) Markov process per slot; while it rains the station's
+    SGL rates are multiplied by ``rate_factor``; ``mean_clear_h = 0`` never rains."""
+
+    mean_clear_h: float = 0.0
+    mean_rain_min: float = 30.0
+    rate_factor: float = 0.5
+
+    def validate(self, path: str) -> None:
+        require(
+            self.mean_clear_h >= 0, f"{path}.mean_clear_h", self.mean_clear_h, "must be >= 0 (0: no rain)"
+        )
+        require(self.mean_rain_min > 0, f"{path}.mean_rain_min", self.mean_rain_min, "must be > 0 minutes")
+        require(0 < self.rate_factor <= 1, f"{path}.rate_factor", self.rate_factor, "must lie in (0, 1]")
+
+
+@dataclass
+class FaultConfig:
+    """``faults.*`` (conf/faults/, docs/model.md "Faults"): per-episode link outages, rain fade, station
+    outages and satellite safe mode, drawn from each episode's own stream. ``intensity`` multiplies every
+    onset rate (failures and rain), so 0 is the fault-free network and one preset spans a range of points."""
+
+    name: str = "none"
+    intensity: float = 1.0
+    isl: OutageConfig = field(default_factory=OutageConfig)
+    idl: OutageConfig = field(default_factory=OutageConfig)
+    station: OutageConfig = field(default_factory=OutageConfig)
+    safe_mode: OutageConfig = field(default_factory=OutageConfig)
+    rain: RainConfig = field(default_factory=RainConfig)
+
+    def validate(self, path: str) -> None:
+        require(self.intensity >= 0, f"{path}.intensity", self.intensity, "must be >= 0 (0: no faults)")
+
+    @property
+    def active(self) -> bool:
+        """Whether any fault can happen: an inactive model leaves every episode exactly fault-free."""
+        onsets = [o.mean_up_h for o in (self.isl, self.idl, self.station, self.safe_mode)]
+        return self.intensity > 0 and any(h > 0 for h in [*onsets, self.rain.mean_clear_h])
+
+
+def faults_active(node: Any) -> bool:
+    """Whether a composed ``faults`` section (a mapping, or None where the key is absent) can fault."""
+    return node is not None and build(FaultConfig, node, "faults").active
+
+
+@dataclass
+class EnvSetup:
+    """Everything the environment depends on beyond the contact plan."""
+
+    missions: MissionGenConfig = field(default_factory=MissionGenConfig)
+    mode: ModeConfig = field(default_factory=ModeConfig)
+    resources: ResourceConfig = field(default_factory=ResourceConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
+
+
+def env_setup(cfg: Any) -> EnvSetup:
+    """The environment part of a composed configuration, validated."""
+    keys = ("missions", "mode", "resources", "env", "faults")
+    return build(EnvSetup, {k: to_container(cfg[k]) for k in keys if k in cfg}, "")
