@@ -595,6 +595,16 @@ def test_sweeps_of_two_machines_merge_into_one_archive(tiny_runs, tmp_path, monk
     assert files_under(archive) == kept
     assert report_main([str(other), "--archive", str(archive / "two")]) == 0
 
+    # the archive's provenance: one row per sweep folder, its command line, all its jobs finished, its code
+    assert report_main([str(archive), "--manifest"]) == 0
+    table = [line for line in (archive / "MANIFEST.md").read_text().splitlines() if line.startswith("| ")]
+    rows = {line.split(" | ")[0].removeprefix("| "): line.split(" | ") for line in table[1:]}
+    assert sorted(rows) == ["archive/one", "archive/two"]
+    assert "`seed=1`" in rows["archive/two"][2] and "`seed=1`" not in rows["archive/one"][2]
+    for cells in rows.values():
+        assert cells[1] == "sgl_rate" and cells[3] == cells[4] and cells[5:7] == ["0", "0"]
+        assert cells[7].startswith(str(experiment.code_commit())[:12])
+
     summary = make_report(archive, tmp_path / "report")
     assert summary["problems"] == [] and summary["experiments"] == ["sgl_rate"]
     rows = {(r["series"], r["metric"]): r for r in read_csv(tmp_path / "report" / "sgl_rate.csv")}

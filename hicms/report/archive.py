@@ -20,10 +20,13 @@ from hicms.experiment import (
 from hicms.report.jobs import (
     DEFAULT_ALGORITHM,
     NOT_JOB,
+    OK,
     find_files,
+    gather,
     override_key,
     override_value,
     planned_jobs,
+    read_yaml,
     runs_root,
 )
 
@@ -118,3 +121,44 @@ def pending_table(runs_dir: str | Path, names: list[str], overrides: list[str]) 
         total, left = total + count, left + len(missing)
     lines.append(f"| all | {total} | {total - left} | {left} | |")
     return "\n".join(lines)
+
+
+MANIFEST = "MANIFEST.md"
+
+
+def manifest(runs_dir: str | Path) -> str:
+    """The provenance of every sweep folder under ``runs_dir``: its experiment, the command line it was
+    launched with, how many of its jobs finished (and how many of those took an archived result), and the
+    commits of the code that ran them."""
+    root = runs_root(runs_dir)
+    by_sweep: dict[str, list] = defaultdict(list)
+    for job in gather(root):
+        by_sweep[job.sweep].append(job)
+    lines = [
+        f"# Provenance of {root.name}",
+        "",
+        "Written by `python -m hicms.report RUNS_DIR --manifest` from the sweeps' `multirun.yaml` and each "
+        "job's `result.json`.",
+        "",
+        "| sweep folder | experiment | launched with | jobs | finished | reused | other | code (jobs) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for sweep in sorted(by_sweep):
+        jobs = by_sweep[sweep]
+        multirun = root.parent / sweep / "multirun.yaml"
+        record = (read_yaml(multirun) if multirun.is_file() else None) or {}
+        task = ((record.get("hydra") or {}).get("overrides") or {}).get("task") or []
+        finished = [j for j in jobs if j.status == OK]
+        reused = sum(1 for j in finished if (j.result or {}).get("reused_from"))
+        codes: dict[str, int] = defaultdict(int)
+        for j in finished:
+            codes[str((j.result or {}).get("code") or "not recorded")[:12]] += 1
+        code = ", ".join(f"{c} ({n})" for c, n in sorted(codes.items()))
+        experiments = ", ".join(sorted({j.experiment for j in jobs if j.experiment}))
+        launched = " ".join(f"`{t}`" for t in task) or "(no multirun.yaml)"
+        other = len(jobs) - len(finished)
+        lines.append(
+            f"| {sweep} | {experiments} | {launched} | {len(jobs)} | {len(finished)} | {reused} | {other} "
+            f"| {code} |"
+        )
+    return "\n".join(lines) + "\n"

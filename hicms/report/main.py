@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import argparse
 import functools
+from pathlib import Path
 
 from hydra.errors import HydraException
 
+from hicms.atomic import write_text
 from hicms.cli import report_errors
 from hicms.config import ConfigError
 from hicms.experiment import (
     experiment_names,
 )
-from hicms.report.archive import archive_runs, pending_table
+from hicms.report.archive import MANIFEST, archive_runs, manifest, pending_table
 from hicms.report.build import make_report
 from hicms.run_config import writable_folder
 
@@ -53,6 +55,12 @@ def main(argv: list[str] | None = None) -> int:
         help="a Hydra override of every sweep, for --pending (make reproduce: eval.episodes=5)",
     )
     parser.add_argument(
+        "--manifest",
+        action="store_true",
+        help="instead of a report, write RUNS_DIR/MANIFEST.md: each sweep folder's experiment, command line, "
+        "finished jobs and the commits that ran them",
+    )
+    parser.add_argument(
         "--metric",
         action="append",
         default=[],
@@ -66,6 +74,10 @@ def main(argv: list[str] | None = None) -> int:
             print(pending_table(args.runs_dir, args.pending or experiment_names(), args.override))
         except HydraException as err:  # an override or experiment Hydra cannot compose
             raise ConfigError(f"--override: {err}") from err
+        return 0
+    if args.manifest:
+        out = write_text(Path(args.runs_dir) / MANIFEST, manifest(args.runs_dir))
+        print(f"wrote {out}")
         return 0
     if args.archive is not None:
         writable_folder("--archive", args.archive)
