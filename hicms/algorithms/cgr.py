@@ -40,6 +40,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
 from hicms.contact_graph import EarliestDelivery, earliest_delivery, route_step
+from hicms.env import structures
 
 
 class CgrPolicy(TensorDictModuleBase):
@@ -73,7 +74,7 @@ class CgrPolicy(TensorDictModuleBase):
         ncs = choice[:, tables.ncs_index]
         # a CS's flat action set is the choice set; an NCS's is 0 downlink, 1..4 ISLs, 5 hold (it has no IDLs)
         self.register_buffer("cs_action", choice[:, tables.cs_index].clone())
-        self.register_buffer("ncs_action", torch.where(ncs == hold, 5, ncs))
+        self.register_buffer("ncs_action", ncs_actions(ncs, hold))
         self.n_slots = tables.n_slots
 
     def forward(self, tensordict: TensorDictBase, env=None) -> TensorDictBase:
@@ -104,10 +105,12 @@ class CgrPolicy(TensorDictModuleBase):
         feasible[:, self.ncs_index, : ncs_mask.shape[-1] - 1] = ncs_mask[..., :-1].to(feasible.device)
         nxt = self.routes.key[t + 1]  # [B, N]
         _, choice = route_step(feasible, nxt, t[:, None], self.target, self.routes.span, "idle")
-        hold = self.n_choices - 1
-        ncs = choice[:, self.ncs_index]
         tensordict.set(("cs", "action"), choice[:, self.cs_index].to(cs_mask.device))
-        tensordict.set(
-            ("ncs", "action"), torch.where(ncs == hold, ncs_mask.shape[-1] - 1, ncs).to(ncs_mask.device)
-        )
+        ncs = ncs_actions(choice[:, self.ncs_index], self.n_choices - 1)
+        tensordict.set(("ncs", "action"), ncs.to(ncs_mask.device))
         return tensordict
+
+
+def ncs_actions(choice: torch.Tensor, hold: int) -> torch.Tensor:
+    """An NCS's BMS actions from its flat choices: the same downlink and ISL indices, hold (flat ``hold``) last."""
+    return torch.where(choice == hold, structures.BMS_ACTIONS - 1, choice)

@@ -30,7 +30,7 @@ from torchrl.envs import EnvBase
 from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, integer_key, plan_config
 from hicms.env import dynamics, structures
 from hicms.env.faults import EpisodeFaults, draw_faults, realize
-from hicms.env.tables import LinkTables, StaticTables, build_tables
+from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 
@@ -533,9 +533,7 @@ class CmsEnv(EnvBase):
 
     def _at_slot(self, table: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         """[B, ...] rows of slot t [B] of a per-slot table: [T, ...], or [B, T, ...] under faults."""
-        if self._links is None:
-            return table[t]
-        return table[torch.arange(t.shape[0], device=t.device), t]
+        return at_slot(table, t, per_scenario=self._links is not None)
 
     def episode_tables(self, b: int) -> StaticTables:
         """The tables of scenario ``b``'s episode as it happens: the plan's, or under faults its realized plan

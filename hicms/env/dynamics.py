@@ -23,7 +23,7 @@ import torch
 from tensordict import TensorDict
 
 from hicms.env.admission import UNITS, Cost, at_entries, in_order_within, queues_within, segmented_cumsum
-from hicms.env.tables import LinkTables, StaticTables
+from hicms.env.tables import LinkTables, StaticTables, at_slot
 
 FREE_DEADLINE = (
     1 << 40
@@ -235,17 +235,13 @@ class SlotLinks:
         slots, per_slot = links.rate_mbps.shape[-3], links.rate_mbps.shape[-2] * links.rate_mbps.shape[-1]
         first = t * per_slot
         if per_scenario:
-            scenario = torch.arange(t.shape[0], device=t.device)
-            rows: tuple[torch.Tensor, ...] = (scenario, t)
-            first = first + scenario * (slots * per_slot)
-        else:
-            rows = (t,)
+            first = first + torch.arange(t.shape[0], device=t.device) * (slots * per_slot)
         return SlotLinks(
             links.rate_mbps,
             first,
-            links.best_station[rows],
-            links.best_elevation[rows],
-            links.feasible[rows][..., 0],
+            at_slot(links.best_station, t, per_scenario),
+            at_slot(links.best_elevation, t, per_scenario),
+            at_slot(links.feasible, t, per_scenario)[..., 0],
         )
 
     def rate_of(self, entry: torch.Tensor) -> torch.Tensor:

@@ -56,6 +56,14 @@ class LinkTables:
     sgl_mean_rate_mbps: torch.Tensor  # [..., T, N] float32
 
 
+def at_slot(table: torch.Tensor, t: torch.Tensor, per_scenario: bool) -> torch.Tensor:
+    """[B, ...]: each scenario's rows of its slot t [B] in a per-slot table, the plan's [T, ...] or, with
+    ``per_scenario``, each scenario's own [B, T, ...]."""
+    if per_scenario:
+        return table[torch.arange(t.shape[0], device=t.device), t]
+    return table[t]
+
+
 def link_tables(
     topo,
     sgl_visible: torch.Tensor,
