@@ -11,6 +11,23 @@ __version__ = "0.1.0"
 # checkpoint of another version is resumed or evaluated (``hicms.checkpoint.run_identity``).
 RESULTS_VERSION = 1
 
+# configuration keys added after results were archived, with the value that reproduces the earlier
+# behaviour: at that value a key is left out of a job's identity (``hicms.experiment.job_identity``), so
+# archived jobs keep theirs (and are reused) and a job that sets it otherwise is a new job; a checkpoint's
+# identity is compared without them likewise (``hicms.checkpoint.differences``), so a run resumes across the
+# key's addition. An inactive ``faults`` section is treated the same way (the fault-free network).
+IDENTITY_DEFAULTS = {
+    "mode.burst.rate_on_top": False,
+    "eval.allow_changed": [],
+    "env.relay_credit": "unconditional",
+    "env.tms_aux_when": "always",
+    "algorithm.advantage": "td0",
+    "algorithm.gae_lambda": 0.95,
+    "algorithm.normalize_advantage": False,
+    "bound.rel_gap": 0.0,
+    "bound.smoothing": 0.0,
+}
+
 
 def code_commit() -> str | None:
     """The git commit of the code that runs, marked when its working tree has changes; None outside a git

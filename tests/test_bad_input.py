@@ -286,6 +286,25 @@ def test_evaluation_refuses_another_configuration_unless_allowed(trained, small_
     assert "changed_from_training" not in same
 
 
+def test_a_checkpoint_from_before_a_key_existed_resumes(tmp_path, trained, small_plan):
+    """A checkpoint recorded before ``faults`` and the bound's options existed lacks their keys: at the
+    behaviour from before (no faults, no early stop) the run resumes; faults that can happen are another run."""
+    import shutil
+
+    folder = tmp_path / "copy"
+    shutil.copytree(trained, folder)
+    payload = torch.load(folder / "checkpoint.pt", weights_only=True)
+    identity = payload["meta"]["identity"]
+    assert any(k.startswith("faults.") for k in identity)
+    payload["meta"]["identity"] = {k: v for k, v in identity.items() if not k.startswith("faults.")}
+    torch.save(payload, folder / "checkpoint.pt")
+    resume = [*SMALL, "train.resume=true", f"train.out_dir={folder}"]
+    with pytest.raises(CheckpointError, match="faults[.][a-z_.]+='<absent>' there"):
+        train(compose([*resume, "train.episodes=4", "faults=light"]), plan=small_plan)
+    summary = train(compose([*resume, "train.episodes=4"]), plan=small_plan)
+    assert len(summary["history"]) == 4
+
+
 def test_a_checkpoint_without_a_run_identity_is_refused(tmp_path, trained, small_plan):
     payload = torch.load(trained / "checkpoint.pt", weights_only=True)
     del payload["meta"]["identity"]

@@ -459,6 +459,38 @@ def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_pat
     assert "| ablation_k3 | 39 | 0 | 39 |" in table
 
 
+def test_the_bounds_options_at_their_old_behaviour_keep_archived_identities():
+    cfg = compose(["+experiment=scalability", "algorithm=cgr"])
+    older = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
+    for key in ("rel_gap", "smoothing"):
+        del older.bound[key]
+    assert job_identity(cfg) == job_identity(older)
+    assert job_identity(cfg) != job_identity(
+        compose(["+experiment=scalability", "algorithm=cgr", "bound.rel_gap=0.01"])
+    )
+
+
+def test_an_archived_result_is_found_under_todays_identity_of_its_config(tmp_path, monkeypatch):
+    """A result records the identity of the rules it ran under; after a key joins ``IDENTITY_DEFAULTS`` its
+    saved config still identifies it as today's job, unless it ran under another results version."""
+    point = ["+experiment=sgl_rate", "algorithm=ncms", "seed=0", *TINY]
+    cfg = compose(point)
+    for version, found in ((None, True), (experiment_job.RESULTS_VERSION, True), (99, False)):
+        archive = tmp_path / f"archive_{version}"
+        job = archive / "sweep" / "0"
+        record = {**run_point(cfg, job, point), "identity": "recorded-under-older-rules"}
+        record.pop("results_version")
+        if version is not None:
+            record["results_version"] = version
+        (job / "result.json").write_text(json.dumps(record))
+        (job / ".hydra").mkdir()
+        OmegaConf.save(cfg, job / ".hydra" / "config.yaml")
+        taken = run_point(
+            compose([*point, f"train.reuse_from={archive}"]), tmp_path / f"job_{version}", point
+        )
+        assert ("reused_from" in taken) is found
+
+
 def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):
     """``train.reuse_from`` finds a finished result whose whole configuration matches (here one of another
     experiment, whose own labels do not count), relabels it, and never takes one that differs."""

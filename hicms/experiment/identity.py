@@ -11,23 +11,11 @@ from omegaconf import OmegaConf
 
 from hicms.config import faults_active, file_digest, integer_key
 from hicms.experiment.spec import ExperimentConfig
-from hicms.version import RESULTS_VERSION
+from hicms.version import IDENTITY_DEFAULTS, RESULTS_VERSION
 
 # configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, and
 # the experiment's own labels (its evaluation seed stride enters through the effective evaluation seed)
 NOT_IDENTITY = ("train.resume", "train.reuse_from", "train.out_dir", "train.progress", "logger", "experiment")
-# keys added after results were archived, with the value that reproduces the earlier behaviour: at that value
-# a key is left out of the identity, so archived jobs keep theirs (and are reused) and a job that sets it
-# otherwise is a new job
-IDENTITY_DEFAULTS = {
-    "mode.burst.rate_on_top": False,
-    "eval.allow_changed": [],
-    "env.relay_credit": "unconditional",
-    "env.tms_aux_when": "always",
-    "algorithm.advantage": "td0",
-    "algorithm.gae_lambda": 0.95,
-    "algorithm.normalize_advantage": False,
-}
 # keys that only one action structure reads: for the others they are left out, so that e.g. ICMS under the
 # TMS's no-station default has the identity of ICMS under any other TMS reading (the same result)
 STRUCTURE_KEYS = {"env.tms_aux_when": "hierarchical"}

@@ -17,7 +17,7 @@ from hicms.experiment.reuse import finished_result, reusable_result
 from hicms.experiment.spec import RESULT_FILE, point_of
 from hicms.experiment.train import train
 from hicms.run_config import check_run
-from hicms.version import running_code
+from hicms.version import RESULTS_VERSION, running_code
 
 
 def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
@@ -49,6 +49,7 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
             **point_of(cfg),
             "overrides": list(overrides),
             "identity": identity,
+            "results_version": RESULTS_VERSION,
             "reused_from": str(path),
         }
         write_json(record, out)
@@ -59,6 +60,7 @@ def run_point(cfg: DictConfig, job_dir: str | Path, overrides: list[str]) -> dic
         "experiment": None,
         "overrides": list(overrides),
         "identity": identity,
+        "results_version": RESULTS_VERSION,
         "code": running_code(),
     }
     try:

@@ -12,17 +12,22 @@ from omegaconf import OmegaConf
 from hicms.config import hydra_context
 from hicms.experiment.identity import job_identity
 from hicms.experiment.spec import RESULT_FILE, sweep_jobs
+from hicms.version import RESULTS_VERSION
 
 
-def _identity_of(result_path: Path, record: dict[str, Any]) -> str | None:
-    """A result's job identity: recorded, or from the job's saved .hydra/config.yaml (older results)."""
-    if record.get("identity"):
-        return str(record["identity"])
+def _identities_of(result_path: Path, record: dict[str, Any]) -> set[str]:
+    """A result's job identities: the one it recorded and, from its saved .hydra/config.yaml, the one today's
+    rules give it (``IDENTITY_DEFAULTS`` grows as keys are added, so a result recorded before a key's addition
+    keeps being found). A result of another ``results_version`` (absent: 1, the only version before it was
+    recorded) has only its recorded identity, which no current job has."""
+    found = {str(record["identity"])} if record.get("identity") else set()
     config = result_path.parent / ".hydra" / "config.yaml"
-    try:
-        return job_identity(OmegaConf.load(config)) if config.is_file() else None
-    except Exception:  # an unreadable config identifies nothing
-        return None
+    if record.get("results_version", 1) == RESULTS_VERSION and config.is_file():
+        try:
+            found.add(job_identity(OmegaConf.load(config)))
+        except Exception:  # an unreadable config identifies nothing
+            pass
+    return found
 
 
 def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
@@ -33,7 +38,7 @@ def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
         return None
     if not isinstance(record, dict) or record.get("status") != "ok":
         return None
-    return record if _identity_of(result_path, record) == identity else None
+    return record if identity in _identities_of(result_path, record) else None
 
 
 # one index per archive folder and process: a launcher's worker process builds its own
@@ -42,8 +47,8 @@ _ARCHIVE_INDEXES: dict[Path, dict[str, Path]] = {}
 
 def _archive_index(folder: Path) -> dict[str, Path]:
     """Identity -> path of every finished result under ``folder`` (the first in path order), read once per
-    process: a sweep's jobs all look up the same archive, and identifying a result without a recorded
-    identity means hashing its saved config (about 1.4 s for the ~100 results of docs/runs)."""
+    process: a sweep's jobs all look up the same archive, and identifying a result under today's rules means
+    hashing its saved config (about 30 s for the ~900 results under docs/)."""
     if folder in _ARCHIVE_INDEXES:
         return _ARCHIVE_INDEXES[folder]
     index: dict[str, Path] = {}
@@ -53,8 +58,7 @@ def _archive_index(folder: Path) -> dict[str, Path]:
         except (OSError, ValueError):
             continue
         if isinstance(record, dict) and record.get("status") == "ok":
-            identity = _identity_of(path, record)
-            if identity is not None:
+            for identity in _identities_of(path, record):
                 index.setdefault(identity, path)
     _ARCHIVE_INDEXES[folder] = index
     return index
