@@ -36,6 +36,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_contact_plan.py
+	$(PY) benchmarks/bench_scale.py
 	$(PY) benchmarks/bench_env.py
 	$(PY) benchmarks/train_profile.py
 	$(PY) benchmarks/train_ab.py 49270e4 --pairs 2

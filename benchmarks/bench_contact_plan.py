@@ -1,9 +1,10 @@
-"""Contact-plan speed (``make bench``): the K = 6 plan against a skyfield reference, and the mega plan.
+"""Contact-plan speed (``make bench``): the K = 6 plan against a skyfield reference (the mega-constellations' plans:
+``bench_scale.py``).
 
 The reference computes what the plan's consumers need from the same elements with skyfield: Earth-fixed
 positions at every slot start, SGL visibility from every station (``(sat - station).at(t).altaz()``) and SRR
 feasibility of every ISL/IDL, each satellite vectorized over the slots. Our plan does that and also sunlight,
-rates and the topology. The mega plan runs in a child process so that its peak resident memory is its own.
+rates and the topology.
 
 torch's CPU kernels run on all cores by default; when another process keeps a core busy, their threads wait
 on each other and small-tensor work such as the K = 6 plan slows down many times, so the plan is also timed on
@@ -12,10 +13,7 @@ one thread, and the load average is printed with the table.
 
 from __future__ import annotations
 
-import json
 import os
-import resource
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -79,30 +77,6 @@ def skyfield_reference(plan: ContactPlan) -> dict[str, np.ndarray]:
     }
 
 
-def mega_child() -> None:
-    """Build the mega plan in this (fresh) process and print its time and peak memory as JSON."""
-    cfg = plan_config(compose(["scenario=mega"]))
-    build_contact_plan(plan_config(compose(["scenario=k2", "time.n_slots=2"])))  # warm up torch's kernels
-    rss_before_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    start = time.perf_counter()
-    plan = build_contact_plan(cfg)
-    seconds = time.perf_counter() - start
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux reports KiB
-    print(
-        json.dumps(
-            {
-                "seconds": seconds,
-                "peak_rss_mb": peak_mb,
-                "rss_before_mb": rss_before_mb,
-                "n_sats": plan.n_sats,
-                "n_links": int(plan.topology.edges.shape[0]),
-                "n_slots": plan.n_slots,
-                "threads": torch.get_num_threads(),
-            }
-        )
-    )
-
-
 def main() -> None:
     cfg = plan_config(compose(["scenario=k6"]))
     build_contact_plan(cfg)  # warm-up
@@ -115,11 +89,6 @@ def main() -> None:
     pos_err = np.linalg.norm(plan.sat_pos_ecef_km.numpy() - ref["pos_ecef_km"], axis=-1)
     vis_agree = (plan.sgl_visible.numpy() == ref["sgl_visible"]).mean()
     link_agree = (plan.link_feasible.numpy() == ref["link_feasible"]).mean()
-
-    child = subprocess.run(
-        [sys.executable, __file__, "--mega-child"], capture_output=True, text=True, check=True
-    )
-    mega = json.loads(child.stdout.strip().splitlines()[-1])
 
     rows = [
         (
@@ -146,12 +115,6 @@ def main() -> None:
             f"ECEF max {pos_err.max():.1f} km, median {np.median(pos_err):.1f} km; visibility {vis_agree:.4%}; "
             f"SRR {link_agree:.4%}",
         ),
-        (
-            f"mega plan, hicms (torch, CPU, {mega['threads']} threads)",
-            f"{mega['seconds']:.2f}",
-            f"{mega['n_sats']} sats, {mega['n_links']} links, {mega['n_slots']} slots; peak RSS "
-            f"{mega['peak_rss_mb']:.0f} MiB ({mega['rss_before_mb']:.0f} MiB before the build)",
-        ),
     ]
     width = max(len(r[0]) for r in rows)
     print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
@@ -161,7 +124,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    if "--mega-child" in sys.argv:
-        mega_child()
-    else:
-        main()
+    main()

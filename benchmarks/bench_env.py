@@ -52,8 +52,7 @@ def masked_uniform_policy(env: CmsEnv):
 def scaled_totals(plan: ContactPlan) -> list[str]:
     """Overrides that scale each domain's mission total to a short plan's length: the paper's load per
     satellite and slot. (The env takes its mission loads from the config, not from the plan, so the totals
-    must be overrides: before the fifth session they were edited on the plan and ignored, and the mega rows
-    ran at 18x this load.)"""
+    must be overrides.)"""
     scale = plan.n_slots / PAPER_SLOTS
     return [
         f"scenario.domains.{d.name}.missions.common_total={max(1, round(d.missions.common_total * scale))}"

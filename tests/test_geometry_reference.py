@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 from skyfield.api import EarthSatellite, wgs84
 from skyfield.framelib import itrs
 from skyfield_reference import satrecs_from_elements, skyfield_satellites, skyfield_times, timescale
@@ -21,7 +22,7 @@ from skyfield_reference import satrecs_from_elements, skyfield_satellites, skyfi
 from hicms.config import compose, plan_config, resolve_data_path
 from hicms.network.contact_plan import build_contact_plan
 from hicms.physics.constants import EARTH_ROTATION_RAD_S
-from hicms.physics.orbits import read_tle_file
+from hicms.physics.orbits import _eccentric_anomaly, propagate_elements, read_tle_file
 
 # sgp4 switches to its deep-space theory (lunisolar terms) at periods of 225 min and longer
 DEEP_SPACE_PERIOD_MIN = 225.0
@@ -175,3 +176,24 @@ def test_sunlit_seconds_match_skyfield_and_astropy_sun(plan, satellites, ts):
     whole = (ref == 0) | (ref == plan.slot_s)
     print(f"whole slots: {whole.sum()}, max error there {err[whole].max():.2f} s")
     assert err[whole].max() <= 1.0
+
+
+def test_keplers_equation_is_solved_for_the_eccentric_orbits_only_and_exactly():
+    """Newton's iterations leave a circular orbit at E = M bit for bit, so skipping them there changes
+    nothing; a batch mixing both gives each orbit what it gets alone, and E - e sin E = M holds."""
+    mean = torch.linspace(0.0, 6.28, 97, dtype=torch.float64)[:, None]
+    assert torch.equal(_eccentric_anomaly(mean, torch.zeros_like(mean)), mean)
+    elements = np.array(
+        [
+            [7000.0, 0.0, 53.0, 10.0, 0.0, 5.0],
+            [26560.0, 0.7, 63.4, 40.0, 270.0, 0.0],
+            [7200.0, 0.01, 98.0, 0, 90, 1],
+        ]
+    )
+    times = torch.arange(0.0, 86400.0, 600.0, dtype=torch.float64)
+    together = propagate_elements(elements, times, j2=True)
+    for n in range(len(elements)):
+        assert torch.equal(together[:, n], propagate_elements(elements[n : n + 1], times, j2=True)[:, 0])
+    e = torch.full_like(mean, 0.7)
+    ecc = _eccentric_anomaly(mean, e)
+    assert torch.allclose(ecc - e * torch.sin(ecc), mean, rtol=0, atol=1e-12)

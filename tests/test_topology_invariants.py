@@ -1,7 +1,7 @@
 """Structure invariants of the topology over every scenario: +Grid ISLs, CSs, auxiliary domains and IDLs.
 
 The topology depends on slot 0 only: the K = 2..6 plans are built for 24 slots (enough for the link-state
-checks) and the mega scenario for one, which keeps this fast.
+checks) and the mega (5,046 satellites) and gen2 (39,596) scenarios for one, which keeps this fast.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ SCENARIOS = {
         name: [f"scenario={name}", "time.n_slots=24"] for name in ("k2", "k3", "k4", "k4_gps_tle", "k5", "k6")
     },
     "mega": ["scenario=mega", "time.n_slots=1"],
+    "gen2": ["scenario=gen2", "time.n_slots=1"],
 }
 
 

@@ -305,31 +305,52 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
         step = f"sub-step {sample % sub} of " if sample % sub else ""
         return f"{step}slot {sample // sub} of {labels[n]}", f"its orbit comes from {sources[n]}"
 
-    # propagate in chunks of slots so that a mega-constellation's sub-slot samples never sit in memory at once
+    # propagate in chunks of slots so that a mega-constellation's sub-slot samples never sit in memory at once:
+    # each chunk's shadow margins give its slots' sunlit seconds, its slot starts are kept
     jd = julian_date(epoch) + sample_s / 86400.0
     sun = sun_direction(jd)
-    margins, starts = [], []
+    columns = np.cumsum([0] + [len(el) for el in elements])
+    sunlit = torch.empty((n_slots, offset), dtype=torch.float64, device=device)
+    pos_eci = torch.empty((n_slots, offset, 3), dtype=torch.float64, device=device)
     chunk = max(1, SAMPLES_PER_CHUNK // max(offset, 1)) * sub
+    previous = None  # the margins at the first sample of this chunk's first slot, from the chunk before
     for first in range(0, n_slots * sub + 1, chunk):
         times = sample_s[first : first + chunk]
-        pos = torch.cat([propagate(times) for propagate in propagators], dim=1)
-        _require_finite(
-            pos, "a satellite position in km", lambda i, first=first: at_sample(first + i[0], i[1])
-        )
-        margins.append(shadow_margin_km(pos, sun[first : first + chunk]))
-        starts.append(pos[::sub])
-    margin = torch.cat(margins)  # [T*sub+1, N]
-    windows = margin.unfold(0, sub + 1, sub).permute(0, 2, 1)  # [T, sub+1, N]
-    sunlit = sunlit_seconds(windows, slot_s)
+        margin = torch.empty((len(times), offset), dtype=torch.float64, device=device)
+        for k, propagate in enumerate(propagators):
+            pos = propagate(times)
+            _require_finite(
+                pos,
+                "a satellite position in km",
+                lambda i, first=first, k=k: at_sample(first + i[0], columns[k] + i[1]),
+            )
+            margin[:, columns[k] : columns[k + 1]] = shadow_margin_km(pos, sun[first : first + chunk])
+            starts = pos[::sub][: max(0, n_slots - first // sub)]
+            pos_eci[first // sub : first // sub + len(starts), columns[k] : columns[k + 1]] = starts
+        if previous is not None:
+            margin = torch.cat((previous, margin))
+        slots = (len(margin) - 1) // sub
+        if slots:
+            windows = margin[: slots * sub + 1].unfold(0, sub + 1, sub).permute(0, 2, 1)  # [slots, sub+1, N]
+            done = (first + len(times) - 1) // sub - slots
+            sunlit[done : done + slots] = sunlit_seconds(windows, slot_s)
+        previous = margin[slots * sub :]
     _require_finite(sunlit, "the sunlit time in s", lambda i: at_sample(i[0] * sub, i[1]))
-    pos_eci = torch.cat(starts)[:n_slots].contiguous()  # [T, N, 3] slot starts
     pos_ecef = rotate_inertial_to_earth_fixed(pos_eci, gmst_rad(jd[:-1:sub]))
 
     lat = torch.tensor([s.latitude_deg for s in stations], dtype=torch.float64, device=device)
     lon = torch.tensor([s.longitude_deg for s in stations], dtype=torch.float64, device=device)
     alt = torch.tensor([s.altitude_m for s in stations], dtype=torch.float64, device=device)
     station_ecef = geodetic_to_ecef_km(lat, lon, alt)
-    elev, slant = elevation_deg(pos_ecef, station_ecef, local_up(lat, lon))
+    up = local_up(lat, lon)
+    # elevation and slant range in chunks of slots, so that their [slots, N, G, 3] sight lines stay small
+    elev = torch.empty((n_slots, offset, len(stations)), dtype=torch.float64, device=device)
+    slant = torch.empty_like(elev)
+    per_chunk = max(1, SAMPLES_PER_CHUNK // max(offset * len(stations), 1))
+    for t in range(0, n_slots, per_chunk):
+        elev[t : t + per_chunk], slant[t : t + per_chunk] = elevation_deg(
+            pos_ecef[t : t + per_chunk], station_ecef, up
+        )
 
     def from_station(i: list[int]) -> tuple[str, str]:
         place, orbit = at_sample(i[0] * sub, i[1])

@@ -104,7 +104,14 @@ def propagate_elements(
     raan = el[:, 3] * DEG + raan_dot * t
     argp = el[:, 4] * DEG + argp_dot * t
     mean_anomaly = torch.remainder(el[:, 5] * DEG + mean_dot * t, 2.0 * math.pi)
-    ecc = _eccentric_anomaly(mean_anomaly, e.expand_as(mean_anomaly))
+    # Newton's iterations leave a circular orbit's anomaly at M exactly, so they run on the eccentric orbits only
+    ecc = mean_anomaly
+    eccentric = torch.nonzero(e != 0).squeeze(1)
+    if eccentric.numel():
+        ecc = mean_anomaly.clone()
+        ecc[:, eccentric] = _eccentric_anomaly(
+            mean_anomaly[:, eccentric], e[eccentric].expand(t.shape[0], -1)
+        )
     # perifocal coordinates
     xp = a * (torch.cos(ecc) - e)
     yp = a * torch.sqrt(1.0 - e**2) * torch.sin(ecc)

@@ -1,0 +1,8 @@
+# Starlink Gen2 614 km shell (18 planes x 18 at 614 km, 115.7 deg: 324 satellites)
+name: STARLINK_G2_614
+mission_type: CM
+resembles: "Starlink Gen2 614 km shell"
+source_note: "SpaceX Gen2 amendment SAT-AMD-20210818-00105, Configuration 1 (29,988 satellites in nine shells), as tabulated in the FCC's Gen2 order FCC 22-91 (December 2022); planes spread over 360 deg; phasing F=1 is our choice (the filings give none)"
+constellation: {source: walker, pattern: delta, planes: 18, sats_per_plane: 18, phasing: 1, altitude_km: 614.0, inclination_deg: 115.7}
+# 40 missions per satellite per 6 h, as in scenario=mega
+missions: {common_total: 12960, volume_gbit: 1.0, survival_slots: 18}
