@@ -197,3 +197,26 @@ def test_keplers_equation_is_solved_for_the_eccentric_orbits_only_and_exactly():
     e = torch.full_like(mean, 0.7)
     ecc = _eccentric_anomaly(mean, e)
     assert torch.allclose(ecc - e * torch.sin(ecc), mean, rtol=0, atol=1e-12)
+
+
+def test_the_plan_is_the_same_bit_for_bit_whatever_its_chunks(monkeypatch):
+    """A large plan is propagated, reduced to sunlit seconds and turned into elevations in chunks of slots;
+    positions in chunks of 3 and of 7 slots (elevations one slot at a time) give the plan of one chunk, every
+    tensor bit for bit."""
+    import hicms.network.contact_plan as contact_plan
+
+    cfg = plan_config(compose(["scenario=k3", "time.n_slots=24"]))
+    whole = build_contact_plan(cfg)
+    fields = (
+        "sat_pos_eci_km",
+        "sat_pos_ecef_km",
+        "elevation_deg",
+        "sgl_rate_mbps",
+        "sunlit_s",
+        "link_rate_mbps",
+    )
+    for slots in (3, 7):
+        monkeypatch.setattr(contact_plan, "SAMPLES_PER_CHUNK", whole.n_sats * slots)
+        chunked = build_contact_plan(cfg)
+        for name in fields:
+            assert torch.equal(getattr(chunked, name), getattr(whole, name)), name
