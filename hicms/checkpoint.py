@@ -46,10 +46,16 @@ POLICY_KEYS = (
         "missions",
         "mode",
         "resources",
+        "faults",
         "env",
     ),
     *("algorithm.name", "algorithm.action_structure", "algorithm.branch_width", "algorithm.hidden_width"),
     *("algorithm.share_params", "code"),
+)
+# what an evaluation may be told (``eval.allow_changed``) to accept other values of: the conditions the policy
+# meets, never what defines its agents, observations or actions
+CHANGEABLE_FOR_EVALUATION = (
+    *("mode", "missions", "resources", "faults", "sgl", "links", "geometry", "ground", "time"),
 )
 DIGEST = ":sha256"  # an input file's key in an identity: its contents' digest, not its path
 # input files whose contents decide the scenario: (config path pattern, key of the file name)
@@ -107,16 +113,17 @@ def comparable(flat: dict[str, Any]) -> dict[str, Any]:
 
 def differences(recorded: dict[str, Any], current: dict[str, Any], keys: tuple[str, ...] | None = None):
     """``(key, recorded value, current value)`` for every key in which two identities differ (within ``keys``
-    when given), each compared as ``comparable``."""
+    when given), compared as ``comparable``; the values are those recorded, ``<absent>`` where a side has no
+    such key."""
     absent = "<absent>"
-    recorded, current = comparable(recorded), comparable(current)
-    names = sorted(set(recorded) | set(current))
+    left, right = comparable(recorded), comparable(current)
+    names = sorted(set(left) | set(right))
     if keys is not None:
         names = [n for n in names if _under(n, keys)]
     return [
         (n, recorded.get(n, absent), current.get(n, absent))
         for n in names
-        if recorded.get(n, absent) != current.get(n, absent)
+        if left.get(n, absent) != right.get(n, absent)
     ]
 
 
@@ -177,14 +184,8 @@ def check_evaluation(
         hint = (
             f"; to cross-evaluate under other {refused[0][0].split('.')[0]} settings, add "
             f"eval.allow_changed=[{refused[0][0].split('.')[0]}]"
-            if _under(refused[0][0], _changeable())
+            if _under(refused[0][0], CHANGEABLE_FOR_EVALUATION)
             else ""
         )
         raise CheckpointError(f"checkpoint={str(path)!r} was trained with {describe(refused)}{hint}")
     return {key: [was, now] for key, was, now in diffs}
-
-
-def _changeable() -> tuple[str, ...]:
-    from hicms.run_config import CHANGEABLE_FOR_EVALUATION
-
-    return CHANGEABLE_FOR_EVALUATION

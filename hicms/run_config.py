@@ -18,7 +18,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from hicms.atomic import TEMP_MARK
-from hicms.checkpoint import CheckpointError
+from hicms.checkpoint import CHANGEABLE_FOR_EVALUATION, CheckpointError
 from hicms.config import (
     ConfigError,
     EnvSetup,
@@ -35,9 +35,6 @@ MAX_SEED = 2**32
 ENTRY_POINTS = ("train", "evaluate", "diagnose", "export", "bound", "experiment", "run")
 LOGGERS = ("csv", "wandb", "tensorboard")
 WANDB_MODES = ("offline", "online", "disabled")
-# evaluation may be told to accept a checkpoint trained under other values of these (the conditions the
-# policy meets), never of what defines its agents, observations or actions (hicms.checkpoint)
-CHANGEABLE_FOR_EVALUATION = ("mode", "missions", "resources", "sgl", "links", "geometry", "ground", "time")
 
 
 @dataclass

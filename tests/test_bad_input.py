@@ -286,6 +286,20 @@ def test_evaluation_refuses_another_configuration_unless_allowed(trained, small_
     assert "changed_from_training" not in same
 
 
+def test_a_fault_free_policy_is_evaluated_under_faults_only_when_allowed(trained, small_plan):
+    ckpt = trained / "checkpoint.pt"
+    faulty = [*SMALL, "faults=heavy", f"checkpoint={ckpt}", "eval.episodes=1"]
+    with pytest.raises(CheckpointError) as info:
+        evaluate(compose(faulty), plan=small_plan)
+    assert "faults." in str(info.value) and "eval.allow_changed=[faults]" in str(info.value)
+    result = evaluate(compose([*faulty, "eval.allow_changed=[faults]"]), plan=small_plan)
+    assert result["changed_from_training"]["faults.name"] == ["none", "heavy"]
+    inactive = evaluate(
+        compose([*SMALL, "faults=heavy", "faults.intensity=0", f"checkpoint={ckpt}"]), plan=small_plan
+    )
+    assert "changed_from_training" not in inactive  # no fault can happen: the network it was trained on
+
+
 def test_a_checkpoint_from_before_a_key_existed_resumes(tmp_path, trained, small_plan):
     """A checkpoint recorded before ``faults`` and the bound's options existed lacks their keys: at the
     behaviour from before (no faults, no early stop) the run resumes; faults that can happen are another run."""
