@@ -39,24 +39,25 @@ WANDB_MODES = ("offline", "online", "disabled")
 
 @dataclass
 class TrainConfig:
-    envs: int = 4
-    episodes: int = 500
-    checkpoint_every: int = 5
-    resume: bool = False
-    reuse_from: str | None = None
-    out_dir: str | None = None
-    progress: bool = True
+    envs: int
+    episodes: int | None  # None for a rule-based algorithm: nothing to train
+    checkpoint_every: int
+    resume: bool
+    reuse_from: str | None
+    out_dir: str | None
+    progress: bool
 
     def validate(self, path: str) -> None:
         require(self.envs > 0, f"{path}.envs", self.envs, "must be a positive count")
-        require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be a positive count")
-        require(
-            self.episodes % self.envs == 0,
-            f"{path}.episodes",
-            self.episodes,
-            f"episodes run in rounds of train.envs={self.envs}: give a multiple of {self.envs} "
-            f"(e.g. {self.envs * max(1, round(self.episodes / self.envs))})",
-        )
+        if self.episodes is not None:
+            require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be a positive count")
+            require(
+                self.episodes % self.envs == 0,
+                f"{path}.episodes",
+                self.episodes,
+                f"episodes run in rounds of train.envs={self.envs}: give a multiple of {self.envs} "
+                f"(e.g. {self.envs * max(1, round(self.episodes / self.envs))})",
+            )
         require(
             self.checkpoint_every > 0,
             f"{path}.checkpoint_every",
@@ -73,12 +74,12 @@ class TrainConfig:
 
 @dataclass
 class EvalConfig:
-    episodes: int = 3
-    seed: int = 1000
-    deterministic: bool = False
-    out: str | None = None
+    episodes: int
+    seed: int
+    deterministic: bool
+    out: str | None
     # sections in which a checkpoint's training may differ from this evaluation (cross-evaluation)
-    allow_changed: list[str] = field(default_factory=list)
+    allow_changed: list[str]
 
     def validate(self, path: str) -> None:
         require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be a positive count")
@@ -115,17 +116,17 @@ class LoggerConfig:
 
 @dataclass
 class ExportConfig:
-    dir: str = "outputs/contact_plan"
+    dir: str
 
 
 @dataclass
 class RootConfig:
     """The top-level scalars: seed, device, threads and the checkpoint to evaluate."""
 
-    seed: int = 0
-    device: str = "cpu"
-    torch_threads: int | None = 1
-    checkpoint: str | None = None
+    seed: int
+    device: str
+    torch_threads: int | None
+    checkpoint: str | None
 
     def validate(self, path: str) -> None:
         require(0 <= self.seed < MAX_SEED, "seed", self.seed, "must lie in [0, 2**32)")
@@ -177,7 +178,7 @@ def section(cfg: Any, key: str) -> Any:
 
 def train_section(cfg: Any, learned: bool) -> dict[str, Any]:
     """The train section; a rule-based algorithm has no ``algorithm.episodes``, so ``train.episodes`` (its
-    interpolation) is left out for it instead of failing to resolve."""
+    interpolation) is None for it instead of failing to resolve."""
     data = {}
     for key in cfg.get("train") or {}:
         try:
@@ -185,6 +186,7 @@ def train_section(cfg: Any, learned: bool) -> dict[str, Any]:
         except ConfigError:
             if learned or key != "episodes":
                 raise
+            data[key] = None
     return data
 
 

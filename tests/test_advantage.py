@@ -20,7 +20,7 @@ from hicms.algorithms.a2c import (
     owed_credit,
     standardized,
 )
-from hicms.config import ConfigError, compose, plan_config
+from hicms.config import ConfigError, compose, plan_config, shipped
 from hicms.env import make_env
 from hicms.env.structures import Stage
 from hicms.experiment.train import train
@@ -32,6 +32,11 @@ SHORT_LIVED = [
     "scenario.domains.D1.missions.survival_slots=4",
     "scenario.domains.D2.missions.survival_slots=6",
 ]
+
+
+def a2c(**changes) -> A2CConfig:
+    """The shipped A2C settings with ``changes``, checked as the algorithm section."""
+    return shipped(A2CConfig, "learner/a2c.yaml", key="algorithm", **changes)
 
 
 def toy_batch(value, next_value, reward, done, terminated) -> tuple[Stage, TensorDict]:
@@ -77,7 +82,7 @@ def test_gae_matches_a_hand_computed_case():
         done=[[False, False], [False, True], [False, False]],
         terminated=[[False, False], [False, True], [False, False]],
     )
-    cfg = A2CConfig(gamma=0.9, advantage="gae", gae_lambda=0.5)
+    cfg = a2c(gamma=0.9, advantage="gae", gae_lambda=0.5)
     advantage_estimator(stage, cfg, identity_critic(stage))(batch)
     advantage = batch["g", "bms_advantage"][0, :, :, 0]
     # agent 1: delta = (0.9 - 1 = -0.1, 1 + 0 - 1 = 0 (terminated), 0 + 0.9 - 1 = -0.1); A_2 = -0.1,
@@ -95,9 +100,9 @@ def test_gae_at_lambda_zero_is_the_paper_td0_on_a_rollout(small_plan):
     env = make_env(SMALL, plan=small_plan)
     learners = {}
     for name, cfg in (
-        ("td0", A2CConfig()),
-        ("gae0", A2CConfig(advantage="gae", gae_lambda=0.0)),
-        ("gae", A2CConfig(advantage="gae")),
+        ("td0", a2c()),
+        ("gae0", a2c(advantage="gae", gae_lambda=0.0)),
+        ("gae", a2c(advantage="gae")),
     ):
         torch.manual_seed(0)  # the same networks for every estimator
         learners[name] = [StageLearner(s, cfg) for s in env.stages()]
@@ -130,9 +135,9 @@ def test_standardisation_counts_only_the_weighted_transitions():
 def test_normalize_advantage_changes_the_actor_loss_not_the_logged_advantage(small_plan):
     env = make_env(SMALL, plan=small_plan)
     torch.manual_seed(0)
-    plain = [StageLearner(s, A2CConfig()) for s in env.stages()]
+    plain = [StageLearner(s, a2c()) for s in env.stages()]
     torch.manual_seed(0)
-    normed = [StageLearner(s, A2CConfig(normalize_advantage=True)) for s in env.stages()]
+    normed = [StageLearner(s, a2c(normalize_advantage=True)) for s in env.stages()]
     with torch.no_grad():
         batch = env.rollout(
             12, make_policy({lr.stage.key: lr.actor for lr in plain}), break_when_any_done=False
@@ -147,9 +152,9 @@ def test_normalize_advantage_changes_the_actor_loss_not_the_logged_advantage(sma
 
 def test_bad_advantage_options_are_named():
     with pytest.raises(ConfigError, match="algorithm.advantage='td1'"):
-        A2CConfig(advantage="td1").validate("algorithm")
+        a2c(advantage="td1")
     with pytest.raises(ConfigError, match="algorithm.gae_lambda=1.5"):
-        A2CConfig(gae_lambda=1.5).validate("algorithm")
+        a2c(gae_lambda=1.5)
 
 
 def test_owed_credit_pays_each_credit_to_the_slot_it_names():
@@ -197,7 +202,7 @@ def test_store_forward_credit_reaches_the_decision_once_every_later_downlink_is_
 
 def test_without_deferred_credit_every_batch_is_stepped_on_at_once(small_plan):
     env = make_env([*SMALL, "env.relay_credit=unconditional"], plan=small_plan)
-    learner = MultiStageA2C(env.stages(), A2CConfig())
+    learner = MultiStageA2C(env.stages(), a2c())
     with torch.no_grad():
         batch = env.rollout(6, learner.policy, break_when_any_done=False)
     logs = learner.update(batch)

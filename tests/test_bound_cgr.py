@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -40,12 +41,12 @@ from hicms.bound import (
     initial_battery_j,
     window_slots,
 )
-from hicms.config import ConfigError, compose, plan_config
+from hicms.config import ConfigError, compose, plan_config, shipped
 from hicms.env.cms_env import env_from_config
 from hicms.network.contact_plan import build_contact_plan
 
-LP = BoundConfig(method="paths")
-ARCS = BoundConfig(method="arcs", solver="simplex")
+LP = shipped(BoundConfig, "config.yaml", "bound", method="paths")
+ARCS = replace(LP, method="arcs", solver="simplex")
 F, T = False, True
 D1_SHORT = TinyDomain("CM", volume_gbit=1.0, survival_slots=3)
 
@@ -179,7 +180,7 @@ def test_smoothed_column_generation_certifies_the_same_relaxation(small_plan, sm
     env = env_from_config(compose([*SMALL, "mode=burst"]), plan=small_plan, batch_size=1, seed=1)
     env.reset(seed=1)
     exact = episode_bound(env, ARCS)["objective"]
-    smoothed = episode_bound(env, BoundConfig(method="paths", smoothing=smoothing))
+    smoothed = episode_bound(env, replace(LP, smoothing=smoothing))
     assert smoothed["status"].startswith("Optimal, converged")
     assert exact - 1e-6 <= smoothed["bound_completed"] <= smoothed["objective"] + LP.gap + 1e-6
     assert all(cert >= exact - 1e-6 for _, _, cert in smoothed["rounds"])
@@ -190,7 +191,7 @@ def test_a_relative_gap_stops_early_with_a_certified_bound(small_plan):
     env.reset(seed=1)
     exact = episode_bound(env, ARCS)["objective"]
     full = episode_bound(env, LP)
-    early = episode_bound(env, BoundConfig(method="paths", rel_gap=0.05))
+    early = episode_bound(env, replace(LP, rel_gap=0.05))
     assert len(early["rounds"]) < len(full["rounds"])
     assert exact - 1e-6 <= early["bound_completed"] <= early["objective"] / (1 - 0.05) + 1e-6
 
@@ -229,7 +230,7 @@ def test_window_aggregation_only_loosens(small_plan):
     env = env_from_config(compose(SMALL), plan=small_plan, batch_size=1, seed=0)
     env.reset(seed=0)
     exact = episode_bound(env, ARCS)["bound_completed"]
-    loose = episode_bound(env, BoundConfig(method="arcs", solver="simplex", window_share=1.0))
+    loose = episode_bound(env, replace(ARCS, window_share=1.0))
     assert loose["windows"] == [18, 72] and loose["bound_completed"] >= exact - 1e-6
 
 

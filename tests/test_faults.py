@@ -28,7 +28,7 @@ from tiny_scenarios import (  # noqa: F401 (one_intra_op_thread: autouse fixture
 
 from hicms.algorithms.cgr import CgrPolicy
 from hicms.bound import BoundConfig, episode_bound
-from hicms.config import ConfigError, compose, env_setup
+from hicms.config import ConfigError, compose, env_setup, shipped
 from hicms.env.cms_env import env_from_config
 from hicms.env.faults import EpisodeFaults, draw_faults, onset_and_end, two_state
 from hicms.experiment.identity import job_identity
@@ -240,7 +240,9 @@ def test_the_bound_solves_on_the_realized_plan(episode, optimum):
     env.script_faults([faults(4, **episode)])
     env.reset()
     for method in ("paths", "arcs"):
-        bound = episode_bound(env, BoundConfig(method=method))["bound_completed"]
+        bound = episode_bound(env, shipped(BoundConfig, "config.yaml", "bound", method=method))[
+            "bound_completed"
+        ]
         assert bound == pytest.approx(optimum, abs=1e-6), method
     td = env.reset()
     policy = CgrPolicy(env)

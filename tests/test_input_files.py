@@ -297,7 +297,7 @@ def test_a_non_finite_walker_position_names_domain_satellite_and_slot(monkeypatc
     message = plan_error(["scenario=k2"])
     assert message == (
         f"contact plan: a satellite position in km is nan at {place} scenario.domains.D2 satellite 4 "
-        "(plane 0, slot 4) (1 of 7182 values are not finite); "
+        "(plane 0, slot 4) (1 of 3024 values are not finite); "
         "its orbit comes from scenario.domains.D2.constellation"
     )
 

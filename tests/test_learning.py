@@ -8,12 +8,13 @@ import json
 import pytest
 import torch
 from conftest import SMALL
+from omegaconf import OmegaConf
 from tensordict import TensorDict
 
 from hicms.algorithms import ALGORITHMS, build_agent
 from hicms.algorithms.a2c import A2CConfig, StageLearner
 from hicms.checkpoint import CheckpointError
-from hicms.config import ConfigError, compose, plan_config
+from hicms.config import ConfigError, compose, plan_config, shipped
 from hicms.env import make_env
 from hicms.experiment.evaluate import evaluate
 from hicms.experiment.train import train
@@ -104,7 +105,7 @@ def test_a2c_update_changes_parameters_and_lowers_critic_loss(small_plan):
     torch.manual_seed(0)
     env = make_env(SMALL, plan=small_plan)
     # a target critic that (almost) stands still keeps the regression targets fixed across the update
-    cfg = A2CConfig(target_tau=1e-9)
+    cfg = shipped(A2CConfig, "learner/a2c.yaml", target_tau=1e-9)
     learners = [StageLearner(s, cfg) for s in env.stages()]
     from hicms.models import make_policy
 
@@ -217,19 +218,18 @@ def test_learned_evaluation_needs_a_checkpoint(small_plan):
         evaluate(compose(SMALL), plan=small_plan)
 
 
-def test_a2c_config_defaults_are_the_shipped_learner_file():
-    """A2CConfig's field defaults (for code and tests that build one directly) are conf/learner/a2c.yaml's
-    values, which every learned algorithm's file takes."""
+def test_the_a2c_settings_are_written_once_in_the_shipped_learner_file():
+    """A2CConfig declares no values (conf/learner/a2c.yaml is their one place), and every learned algorithm
+    takes that block whole."""
     import dataclasses
 
-    from omegaconf import OmegaConf
-
     from hicms.algorithms.a2c import A2CConfig
-    from hicms.config import CONF_DIR
 
-    shipped = OmegaConf.to_container(OmegaConf.load(CONF_DIR / "learner" / "a2c.yaml"))
-    defaults = dataclasses.asdict(A2CConfig())
-    assert shipped == defaults
+    assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(A2CConfig))
+    with pytest.raises(TypeError):
+        A2CConfig()
+    settings = dataclasses.asdict(shipped(A2CConfig, "learner/a2c.yaml", key="algorithm"))
+    assert settings["gamma"] == 0.99 and settings["minibatch_slots"] == 72  # the paper's values
     for algorithm in ("hicms", "idms", "icms"):
         composed = OmegaConf.to_container(compose([f"algorithm={algorithm}"]).algorithm)
-        assert {k: composed[k] for k in defaults} == defaults
+        assert {k: composed[k] for k in settings} == settings

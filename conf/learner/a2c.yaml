@@ -1,6 +1,6 @@
-# The multi-agent A2C every learned algorithm trains with (hicms.algorithms.a2c.A2CConfig reads these keys;
-# its field defaults are these values, checked by a test). An algorithm file takes this block through its
-# defaults list and sets its name, kind and action structure.
+# The multi-agent A2C every learned algorithm trains with: the one place of these values
+# (hicms.algorithms.a2c.A2CConfig declares their types and checks them). An algorithm file takes this block
+# through its defaults list and sets its name, kind and action structure.
 # discount factor gamma (paper)
 gamma: 0.99
 # actor and critic learning rates alpha (paper: 2.5e-4 and 1e-4)

@@ -14,7 +14,7 @@ from typing import Any
 import torch
 from tensordict.nn import TensorDictModuleBase
 
-from hicms.config import ConfigError, build, integer_key, to_container
+from hicms.config import ConfigError, build, integer_key, shipped, to_container
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class AlgorithmSpec:
     kind: str
     action_structure: str
     rule: str | None
-    a2c: Any  # hicms.algorithms.a2c.A2CConfig; typed for rule-based algorithms too (a sweep may set them)
+    a2c: Any  # hicms.algorithms.a2c.A2CConfig; for rule-based algorithms too (a sweep may set its keys)
 
     @property
     def learned(self) -> bool:
@@ -80,9 +80,14 @@ def algorithm_spec(cfg: Any) -> AlgorithmSpec:
 
 
 def a2c_config(cfg: Any):
+    """The A2C settings of the ``algorithm`` section. A rule-based algorithm's section has none of them but
+    those a sweep sets for every algorithm (``algorithm.episodes=8``): they are checked against the shipped
+    learner block's (conf/learner/a2c.yaml)."""
     from hicms.algorithms.a2c import A2CConfig
 
     values = {k: v for k, v in to_container(cfg.algorithm).items() if k not in _STRUCTURE_KEYS}
+    if REGISTRY[check_algorithm(cfg)].kind != "learned":
+        return shipped(A2CConfig, "learner/a2c.yaml", key="algorithm", **values)
     return build(A2CConfig, values, "algorithm")
 
 

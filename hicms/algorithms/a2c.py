@@ -39,22 +39,25 @@ ADVANTAGES = ("td0", "gae")
 
 @dataclass
 class A2CConfig:
-    gamma: float = 0.99
-    actor_lr: float = 2.5e-4
-    critic_lr: float = 1.0e-4
-    minibatch_slots: int = 72
-    episodes: int = 500
-    rmsprop_alpha: float = 0.99
-    rmsprop_eps: float = 1e-5
-    target_tau: float = 0.05
-    entropy_coef: float = 0.0
-    max_grad_norm: float = 10.0
-    branch_width: int = 32
-    hidden_width: int = 64
-    share_params: bool = False
-    advantage: str = "td0"  # td0 (the paper) | gae
-    gae_lambda: float = 0.95
-    normalize_advantage: bool = False
+    """The A2C hyperparameters every learned algorithm trains with: their values, and what each means, are in
+    conf/learner/a2c.yaml alone (``hicms.config.shipped(A2CConfig, "learner/a2c.yaml")`` builds them)."""
+
+    gamma: float
+    actor_lr: float
+    critic_lr: float
+    minibatch_slots: int
+    episodes: int
+    rmsprop_alpha: float
+    rmsprop_eps: float
+    target_tau: float
+    entropy_coef: float
+    max_grad_norm: float
+    branch_width: int
+    hidden_width: int
+    share_params: bool
+    advantage: str
+    gae_lambda: float
+    normalize_advantage: bool
 
     def validate(self, path: str) -> None:
         require(0.0 <= self.gamma < 1.0, f"{path}.gamma", self.gamma, "must lie in [0, 1)")

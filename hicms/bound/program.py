@@ -31,21 +31,22 @@ def as_numpy(x: torch.Tensor) -> np.ndarray:
 
 @dataclass
 class BoundConfig:
-    """The ``bound:`` section of conf/config.yaml."""
+    """The ``bound:`` section of conf/config.yaml, which holds its values and their meaning
+    (``hicms.config.shipped(BoundConfig, "config.yaml", "bound")``)."""
 
-    out: str | None = None
-    method: str = "paths"
-    ilp: bool = False
-    window_share: float = 0.0
-    solver: str = "ipx"
-    gap: float = 0.01
-    rel_gap: float = 0.0
-    smoothing: float = 0.0
-    max_rounds: int = 200
-    time_limit_s: float = 3600.0
-    mip_rel_gap: float = 0.0
-    threads: int | None = None
-    log: bool = False
+    out: str | None
+    method: str
+    ilp: bool
+    window_share: float
+    solver: str
+    gap: float
+    rel_gap: float
+    smoothing: float
+    max_rounds: int
+    time_limit_s: float
+    mip_rel_gap: float
+    threads: int | None
+    log: bool
 
     def validate(self, path: str) -> None:
         require(self.method in METHODS, f"{path}.method", self.method, f"must be one of {METHODS}")

@@ -20,6 +20,7 @@ from hicms.config.base import (
     integer_key,
     require,
     resolve_data_path,
+    shipped,
     to_container,
 )
 from hicms.config.compose import (
@@ -111,5 +112,6 @@ __all__ = [
     "require",
     "require_scenario_name",
     "resolve_data_path",
+    "shipped",
     "to_container",
 ]

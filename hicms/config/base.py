@@ -99,6 +99,17 @@ def build(cls: type, data: Any, path: str):
     return obj
 
 
+def shipped(cls: type, file: str, section: str | None = None, key: str | None = None, **changes: Any):
+    """``cls`` built from a shipped conf file's ``section`` (the one place its values are written), with
+    ``changes``; errors name ``key`` (default: the section). How code and tests get a section without
+    composing a whole configuration, as BenchMARL's ``get_from_yaml``; the section's values must not
+    interpolate other sections."""
+    node = OmegaConf.load(CONF_DIR / file)
+    data = to_container(node[section] if section else node)
+    data.pop("defaults", None)
+    return build(cls, {**data, **changes}, key if key is not None else section or "")
+
+
 def _coerce(hint: Any, value: Any, path: str) -> Any:
     origin = typing.get_origin(hint)
     args = typing.get_args(hint)
