@@ -23,7 +23,7 @@ from tensordict import TensorDictBase
 
 from hicms.config import compose, plan_config
 from hicms.env import CmsEnv, make_env
-from hicms.network.contact_plan import ContactPlan, build_contact_plan
+from hicms.network.contact_plan import build_contact_plan
 
 TARGET = 1_000_000  # agent-steps/s, K = 3 at B = 64
 PAPER_SLOTS = 216
@@ -49,14 +49,15 @@ def masked_uniform_policy(env: CmsEnv):
     return policy
 
 
-def scaled_totals(plan: ContactPlan) -> list[str]:
-    """Overrides that scale each domain's mission total to a short plan's length: the paper's load per
-    satellite and slot. (The env takes its mission loads from the config, not from the plan, so the totals
-    must be overrides.)"""
-    scale = plan.n_slots / PAPER_SLOTS
+def scaled_totals(scenario: list[str], n_slots: int) -> list[str]:
+    """Overrides that scale each domain's mission total (from the scenario's overrides) to a short plan's
+    length: the paper's load per satellite and slot. The env takes its mission loads from the configuration,
+    so the totals are overrides."""
+    scale = n_slots / PAPER_SLOTS
+    domains = plan_config(compose(scenario)).scenario.domains.values()
     return [
         f"scenario.domains.{d.name}.missions.common_total={max(1, round(d.missions.common_total * scale))}"
-        for d in plan.domains
+        for d in domains
     ]
 
 
@@ -142,7 +143,7 @@ def main() -> None:
                 "time.n_slots=12",
                 "env.batch_size=1",
                 "env.check_actions=false",
-                *scaled_totals(mega),
+                *scaled_totals(["scenario=mega"], mega.n_slots),
             ],
             plan=mega,
             device=args.device,

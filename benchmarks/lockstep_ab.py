@@ -65,7 +65,8 @@ def make_env(package: str, batch: int | None):
     plan = plans.build_contact_plan(
         config.plan_config(config.compose(overrides[:2] if batch is None else ["scenario=k3"]))
     )
-    return env_module.make_env(overrides + (scaled_totals(plan) if batch is None else []), plan=plan)
+    totals = scaled_totals(overrides[:1], plan.n_slots) if batch is None else []
+    return env_module.make_env(overrides + totals, plan=plan)
 
 
 def lockstep(envs: dict, episodes: int, warmup: int, seed: int = 0) -> dict[str, tuple[float, float, int]]:

@@ -3,9 +3,9 @@ actions (hypothesis); batched equals one by one; seeded resets; bad input.
 
 Plans are short (a few slots) and carry each domain's total scaled to the plan length, so the load per
 satellite and slot is the paper's (``realistic_load``); the hypothesis tests multiply it and shrink storage
-and batteries so that rejection, drops, expiry and the energy cut all happen. (The env reads mission totals
-from ``plan.domains``, not from the config, so a cached plan gets its totals edited on the plan itself.) Envs
-are built from the plan and an edited ``EnvSetup``: composing a Hydra config per example would dominate.
+and batteries so that rejection, drops, expiry and the energy cut all happen. Envs are built from a cached
+plan, the scenario's domains with their totals scaled, and an edited ``EnvSetup``: composing a Hydra config
+per example would dominate.
 """
 
 from __future__ import annotations
@@ -47,19 +47,24 @@ PROPERTY_SETTINGS = dict(
 )
 
 
-def realistic_load(plan: ContactPlan, factor: float = 1.0) -> ContactPlan:
-    """The plan with each domain's total scaled to its length: the paper's missions per satellite and slot."""
-    domains = [
+def realistic_load(scenario: str, n_slots: int, factor: float = 1.0) -> list:
+    """The scenario's domains with each total scaled to the plan's length: the paper's missions per satellite
+    and slot."""
+    return [
         dataclasses.replace(
             d,
             missions=dataclasses.replace(
                 d.missions,
-                common_total=max(1, round(d.missions.common_total * factor * plan.n_slots / PAPER_SLOTS)),
+                common_total=max(1, round(d.missions.common_total * factor * n_slots / PAPER_SLOTS)),
             ),
         )
-        for d in plan.domains
+        for d in scenario_domains(scenario)
     ]
-    return dataclasses.replace(plan, domains=domains)
+
+
+@lru_cache(maxsize=8)
+def scenario_domains(scenario: str) -> tuple:
+    return tuple(plan_config(compose([f"scenario={scenario}"])).scenario.domains.values())
 
 
 @lru_cache(maxsize=8)
@@ -100,7 +105,9 @@ def env_for(
         missions=dataclasses.replace(base.missions, generation=generation),
         resources=dataclasses.replace(base.resources, **resources),
     )
-    return CmsEnv(realistic_load(short_plan(scenario, n_slots), load), setup, seed=seed)
+    return CmsEnv(
+        short_plan(scenario, n_slots), setup, seed=seed, domains=realistic_load(scenario, n_slots, load)
+    )
 
 
 def action_keys(env: CmsEnv) -> list[tuple[str, str, str]]:

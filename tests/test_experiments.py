@@ -883,6 +883,27 @@ def test_archiving_a_sweep_again_replaces_its_own_jobs_only(tmp_path, capsys):
     assert files_under(archive) == kept
 
 
+def test_a_resumed_sweeps_multirun_file_replaces_its_archived_one(tmp_path, capsys):
+    """A sweep resumed under code whose configuration gained keys rewrites its multirun.yaml; it plans the same
+    jobs, so archiving it again replaces the archived one, where a sweep of other jobs is refused."""
+    runs, archive = tmp_path / "runs", tmp_path / "archive"
+    fake_job(runs / "0", "sgl_rate", "ncms", 0, 20, [7])
+
+    def multirun(params: dict, **config) -> None:
+        sweeper = {"_target_": "hydra._internal.core_plugins.basic_sweeper.BasicSweeper", "params": params}
+        record = {"hydra": {"sweeper": sweeper, "overrides": {"task": ["+experiment=sgl_rate"]}}, **config}
+        (runs / "multirun.yaml").write_text(yaml.safe_dump(record))
+
+    multirun({"algorithm": "ncms", "seed": "0,1"})
+    assert report_main([str(runs), "--archive", str(archive)]) == 0
+    multirun({"algorithm": "ncms", "seed": "0,1"}, faults={"name": "none"})
+    assert report_main([str(runs), "--archive", str(archive)]) == 0
+    assert "faults" in yaml.safe_load((archive / "multirun.yaml").read_text())
+    multirun({"algorithm": "ncms", "seed": "0,1,2"})
+    assert report_main([str(runs), "--archive", str(archive)]) == 2
+    assert "multirun.yaml" in capsys.readouterr().err
+
+
 def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
     runs = tmp_path / "runs"
     sweep = runs / "sgl_sweep"

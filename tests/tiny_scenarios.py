@@ -33,7 +33,7 @@ from hicms.config import (
     env_setup,
 )
 from hicms.env import CmsEnv
-from hicms.network.contact_plan import ContactPlan
+from hicms.network.contact_plan import ContactPlan, FlownDomain
 from hicms.network.topology import Topology
 
 N_SATS = 3
@@ -108,6 +108,13 @@ def tiny_topology() -> Topology:
     )
 
 
+@dataclasses.dataclass
+class TinyPlan(ContactPlan):
+    """A hand-built plan and the scenario domains (their mission loads) it was built for."""
+
+    mission_domains: list[DomainConfig] = dataclasses.field(default_factory=list)
+
+
 def tiny_plan(
     n_slots: int,
     *,
@@ -122,7 +129,7 @@ def tiny_plan(
     d1: TinyDomain = TinyDomain(),
     d2: TinyDomain = TinyDomain(mission_type="OM"),
     slot_s: float = 100.0,
-) -> ContactPlan:
+) -> TinyPlan:
     """A ContactPlan built by hand: per-slot visibility/rates/elevation/sunlight per satellite, link states.
 
     ``visible``, ``sgl_rate_mbps``, ``elevation_deg``, ``sunlit_s``: scalar, [3] or [T][3];
@@ -148,14 +155,15 @@ def tiny_plan(
         for name, d, count in (("D1", d1, 2), ("D2", d2, 1))
     ]
     zeros3 = torch.zeros(n_slots, N_SATS, 3, dtype=torch.float64)
-    return ContactPlan(
+    return TinyPlan(
         epoch=datetime(2022, 10, 15, 4, tzinfo=UTC),
         slot_s=slot_s,
         n_slots=n_slots,
         elevation_mask_deg=10.0,
         los_margin_km=80.0,
         domain_names=["D1", "D2"],
-        domains=domains,
+        domains=[FlownDomain(d.name, d.mission_type, d.constellation) for d in domains],
+        mission_domains=domains,
         domain_propagators=["kepler", "kepler"],
         sat_tle=[""] * N_SATS,
         stations=[StationConfig(name="G0", latitude_deg=0.0, longitude_deg=0.0)],
@@ -216,7 +224,10 @@ def tiny_env(
     """An env over ``plan`` with scripted missions (one dict, or one per batch entry), already reset."""
     missions = [missions] if isinstance(missions, dict) else missions
     env = CmsEnv(
-        plan, tiny_setup(batch_size=len(missions), **setup), antennas_per_station=antennas_per_station
+        plan,
+        tiny_setup(batch_size=len(missions), **setup),
+        antennas_per_station=antennas_per_station,
+        domains=plan.mission_domains,
     )
     env.script_missions(missions)
     return env, env.reset()

@@ -53,20 +53,26 @@ class CmsEnv(EnvBase):
         device: torch.device | str | None = None,
         seed: int = 0,
         antennas_per_station: int | None = None,
-        domains: list | None = None,
+        *,
+        domains: list,
     ):
-        """``domains`` (DomainConfig list) sets the mission loads when they differ from the plan's (a plan
-        reused across a sweep of mission totals); their constellations must be the plan's."""
+        """``domains``: the scenario's domains (``DomainConfig``), whose mission loads the env draws; their names
+        and constellations must be the plan's (the plan carries no loads)."""
         device = torch.device(device or "cpu")
         super().__init__(device=device, batch_size=torch.Size([setup.env.batch_size]))
         self.plan = plan.to(device)
         self.setup = setup
         self.structure = setup.env.action_structure
         self.antennas = antennas_per_station
-        domains = list(domains) if domains is not None else plan.domains
-        for mine, theirs in zip(domains, plan.domains, strict=False):
+        domains = list(domains)
+        if len(domains) != len(plan.domains):
+            raise ConfigError(
+                f"scenario.domains: {len(domains)} domains, the contact plan's {len(plan.domains)}: the plan "
+                "was built for another scenario"
+            )
+        for mine, theirs in zip(domains, plan.domains, strict=True):
             flown = mine.constellation.filled_from(theirs.constellation)
-            if (mine.name, flown) != (theirs.name, theirs.constellation) or len(domains) != len(plan.domains):
+            if (mine.name, flown) != (theirs.name, theirs.constellation):
                 raise ConfigError(
                     f"scenario.domains: domain {mine.name!r} does not match the contact plan's "
                     f"{theirs.name!r}: the plan was built for another scenario"

@@ -15,7 +15,15 @@ from datetime import datetime
 import numpy as np
 import torch
 
-from hicms.config import ConfigError, DomainConfig, PlanConfig, StationConfig, TimeConfig, resolve_data_path
+from hicms.config import (
+    ConfigError,
+    ConstellationConfig,
+    DomainConfig,
+    PlanConfig,
+    StationConfig,
+    TimeConfig,
+    resolve_data_path,
+)
 from hicms.network.constellation import grid_findings, organise_tles
 from hicms.network.topology import KIND_IDL, DomainLayout, Topology, build_topology
 from hicms.physics.constants import EARTH_RADIUS_KM
@@ -30,6 +38,17 @@ SAMPLES_PER_CHUNK = 2_000_000  # satellite-samples propagated at once (about 50 
 log = logging.getLogger(__name__)
 
 
+@dataclass(frozen=True)
+class FlownDomain:
+    """A domain as the plan flies it: its name, mission type and constellation (a TLE file's planes, sizes,
+    pattern and phasing filled in). Its mission load is no part of the plan: the env takes the loads from the
+    scenario's configuration (``CmsEnv(domains=...)``), so no edit of a plan can change them unseen."""
+
+    name: str
+    mission_type: str
+    constellation: ConstellationConfig
+
+
 @dataclass
 class ContactPlan:
     """Precomputed scenario tensors (float64 geometry, float32 rates), all on one device."""
@@ -40,7 +59,7 @@ class ContactPlan:
     elevation_mask_deg: float
     los_margin_km: float
     domain_names: list[str]
-    domains: list[DomainConfig]  # as flown: a TLE domain's planes, sizes, pattern and phasing filled in
+    domains: list[FlownDomain]
     domain_propagators: list[str]  # per domain: sgp4 (a TLE file) or the Walker propagator
     sat_tle: list[str]  # per satellite: its TLE's three lines (name, line 1, line 2), empty for a Walker one
     stations: list[StationConfig]
@@ -71,9 +90,9 @@ class ContactPlan:
         return len(self.domain_names)
 
     def to(self, device: torch.device | str) -> ContactPlan:
-        moved = {k: (v.to(device) if isinstance(v, torch.Tensor) else v) for k, v in self.__dict__.items()}
+        moved = {k: v.to(device) for k, v in self.__dict__.items() if isinstance(v, torch.Tensor)}
         moved["topology"] = Topology(**{k: v.to(device) for k, v in self.topology.__dict__.items()})
-        return ContactPlan(**moved)
+        return replace(self, **moved)
 
 
 @contextmanager
@@ -393,7 +412,7 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
         elevation_mask_deg=cfg.geometry.elevation_mask_deg,
         los_margin_km=cfg.geometry.los_margin_km,
         domain_names=names,
-        domains=flown_domains,
+        domains=[FlownDomain(d.name, d.mission_type, d.constellation) for d in flown_domains],
         domain_propagators=[
             "sgp4" if d.constellation.source == "tle" else cfg.geometry.propagator for d in flown_domains
         ],

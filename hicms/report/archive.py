@@ -50,6 +50,16 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
         + [p for name in ("overrides.yaml", "config.yaml") for p in files[name] if p.parent.name == ".hydra"]
     )
     copies = [(path, Path(dest) / path.relative_to(root)) for path in chosen]
+    # a job that took its result from this very archive (``train.reuse_from``) leaves the archived original
+    # and its config as they are: a copy would claim to be reused from itself
+    own = {
+        path.parent
+        for path, target in copies
+        if path.name == RESULT_FILE and _reused_from(path) == target.resolve()
+    }
+    copies = [
+        (p, t) for p, t in copies if (p.parent.parent if p.parent.name == ".hydra" else p.parent) not in own
+    ]
     taken = [
         target
         for path, target in copies
@@ -69,12 +79,20 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     return len(copies)
 
 
+def _reused_from(result: Path) -> Path | None:
+    try:
+        source = json.loads(result.read_text()).get("reused_from")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return Path(source).resolve() if source else None
+
+
 def _archived_as(path: Path) -> Any:
     """What an archived file stands for: a sweep's multirun.yaml for the jobs it plans, a job's result.json
     and .hydra files for the job, each job as its overrides without those that cannot change its result
     (``NOT_JOB``): the same job whatever archive it is reused from, or where it ran."""
     if path.name == "multirun.yaml":
-        planned = planned_jobs(path)
+        planned = planned_jobs(read_yaml(path) or {})
         return frozenset(map(_job_of, planned)) if planned else path.read_bytes()
     job_dir = path.parent.parent if path.parent.name == ".hydra" else path.parent
     try:
