@@ -167,6 +167,7 @@ hydra:
     choices:
       experiment: scalability
       logger: csv
+      faults: none
       algorithm: hicms
       mode: common
       ground: estrack
@@ -278,6 +279,25 @@ algorithm:
   name: hicms
   kind: learned
   action_structure: hierarchical
+faults:
+  name: none
+  intensity: 1.0
+  isl:
+    mean_up_h: 0.0
+    mean_down_min: 30.0
+  idl:
+    mean_up_h: 0.0
+    mean_down_min: 30.0
+  station:
+    mean_up_h: 0.0
+    mean_down_min: 30.0
+  safe_mode:
+    mean_up_h: 0.0
+    mean_down_min: 30.0
+  rain:
+    mean_clear_h: 0.0
+    mean_rain_min: 30.0
+    rate_factor: 0.5
 logger:
   backend: csv
   group: ${experiment.name}
@@ -378,6 +398,8 @@ bound:
   window_share: 0.0
   solver: ipx
   gap: 0.01
+  rel_gap: 0.0
+  smoothing: 0.0
   max_rounds: 200
   time_limit_s: 3600.0
   mip_rel_gap: 0.0
