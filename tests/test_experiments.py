@@ -904,6 +904,18 @@ def test_a_resumed_sweeps_multirun_file_replaces_its_archived_one(tmp_path, caps
     assert "multirun.yaml" in capsys.readouterr().err
 
 
+def test_a_job_that_took_its_result_from_the_archive_leaves_the_archived_original(tmp_path):
+    runs, archive = tmp_path / "runs", tmp_path / "archive"
+    fake_job(runs / "0", "sgl_rate", "ncms", 0, 20, [7])
+    assert report_main([str(runs), "--archive", str(archive)]) == 0
+    original = (archive / "0" / "result.json").read_bytes()
+    record = json.loads(original)
+    record["reused_from"] = str(archive / "0" / "result.json")  # what train.reuse_from=ARCHIVE writes
+    (runs / "0" / "result.json").write_text(json.dumps(record))
+    assert report_main([str(runs), "--archive", str(archive)]) == 0
+    assert (archive / "0" / "result.json").read_bytes() == original
+
+
 def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):
     runs = tmp_path / "runs"
     sweep = runs / "sgl_sweep"
@@ -995,6 +1007,11 @@ def test_scalability_beside_the_paper_with_ratios_and_bound(tmp_path):
     assert float(hicms["percent_of_bound"]) == pytest.approx(50.0)
     text = (tmp_path / "report" / "report.md").read_text()
     assert "HICMS/idms ours" in text and "2.000 | 1.357" in text
+    # the archive keeps the bound runs: its report has the same shares
+    assert report_main([str(runs), "--archive", str(tmp_path / "archive")]) == 0
+    assert (tmp_path / "archive" / "bounds" / "0" / "bound.json").is_file()
+    make_report(tmp_path / "archive", tmp_path / "report_of_archive")
+    assert read_csv(tmp_path / "report_of_archive" / "scalability_bound.csv") == bounds
 
 
 def test_report_without_bounds_or_runs(tmp_path):

@@ -14,6 +14,7 @@ from omegaconf import DictConfig
 from hicms.atomic import write_json
 from hicms.bound import episode_bound
 from hicms.cli import hydra_task, run_entry_point
+from hicms.experiment.spec import BOUND_FILE
 
 
 @hydra.main(config_path="../../conf", config_name="config", version_base="1.3")
@@ -26,7 +27,7 @@ def main(cfg: DictConfig) -> None:
 
     run = check_run(cfg, "bound")
     seed, options = run.root.seed, run.bound
-    out = Path(options.out) if options.out else Path(HydraConfig.get().runtime.output_dir) / "bound.json"
+    out = Path(options.out) if options.out else Path(HydraConfig.get().runtime.output_dir) / BOUND_FILE
     writable_file("bound.out", out).unlink(missing_ok=True)
     torch.set_grad_enabled(False)
     t0 = time.perf_counter()

@@ -24,6 +24,7 @@ from hicms.experiment.identity import (
 )
 from hicms.experiment.reuse import finished_result, pending_jobs, reusable_result
 from hicms.experiment.spec import (
+    BOUND_FILE,
     DOMAIN_METRICS,
     EPISODE_METRICS,
     EPISODE_X,
@@ -57,6 +58,7 @@ __all__ = [
     "EPISODE_X",
     "IDENTITY_DEFAULTS",
     "NOT_IDENTITY",
+    "BOUND_FILE",
     "RESULT_FILE",
     "ExperimentConfig",
     "check_metric",

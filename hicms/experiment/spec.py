@@ -12,6 +12,9 @@ from hicms.config import CONF_DIR, build, expand_sweep, hydra_context, integer_k
 from hicms.missions import EPISODE_FIELDS
 
 RESULT_FILE = "result.json"
+BOUND_FILE = (
+    "bound.json"  # a ``python -m hicms.bound`` run's result, read by the report for the bound's share
+)
 # x of a training curve: the training episode, read from the history instead of the configuration
 EPISODE_X = "episode"
 EPISODE_METRICS = (*EPISODE_FIELDS, "stored_end", "mcr")

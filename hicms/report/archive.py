@@ -14,6 +14,7 @@ from omegaconf import OmegaConf
 from hicms.atomic import write_with
 from hicms.config import ConfigError
 from hicms.experiment import (
+    BOUND_FILE,
     RESULT_FILE,
     pending_jobs,
 )
@@ -33,8 +34,8 @@ from hicms.report.jobs import (
 
 def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     """Copy what a report needs from every sweep under ``runs_dir`` into ``dest``, in the same layout
-    (linked sweeps become folders): each sweep's multirun.yaml and each job's result.json and .hydra
-    overrides and config, a few hundred kB per sweep, small enough to commit. The report of the archive is
+    (linked sweeps become folders): each sweep's multirun.yaml and each job's result.json (or a bound run's
+    bound.json) and .hydra overrides and config, a few hundred kB per sweep, small enough to commit. The report of the archive is
     the report of the runs, and a job of the same configuration run with ``train.reuse_from=DEST`` takes
     its result (``hicms.experiment.run_point``). Returns the number of files copied.
 
@@ -43,9 +44,10 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     folders 0, 1, ... of other seeds) would replace other jobs' results: that is refused before anything is
     copied, naming the files, so each machine's sweeps go into a folder of their own under one archive."""
     root = runs_root(runs_dir)
-    files = find_files(root, RESULT_FILE, "multirun.yaml", "overrides.yaml", "config.yaml")
+    files = find_files(root, RESULT_FILE, BOUND_FILE, "multirun.yaml", "overrides.yaml", "config.yaml")
     chosen = (
         files[RESULT_FILE]
+        + files[BOUND_FILE]
         + files["multirun.yaml"]
         + [p for name in ("overrides.yaml", "config.yaml") for p in files[name] if p.parent.name == ".hydra"]
     )

@@ -12,6 +12,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
+from hicms.experiment.spec import BOUND_FILE
 from hicms.paper_results import PAPER_ALGORITHMS, SCALABILITY
 from hicms.report.cells import (
     LAST_EPISODES,
@@ -286,7 +287,7 @@ def problem_of(overrides) -> str:
 
 def gather_bounds(root: Path) -> list[Bound]:
     bounds = []
-    for path in find_files(root, "bound.json")["bound.json"]:
+    for path in find_files(root, BOUND_FILE)[BOUND_FILE]:
         try:
             data = json.loads(path.read_text())
             overrides_file = path.parent / ".hydra" / "overrides.yaml"
