@@ -1014,6 +1014,29 @@ def test_scalability_beside_the_paper_with_ratios_and_bound(tmp_path):
     assert read_csv(tmp_path / "report_of_archive" / "scalability_bound.csv") == bounds
 
 
+def test_a_bound_run_meets_the_jobs_of_its_problem_however_each_names_it(tmp_path):
+    """The faults experiment sets ``faults: heavy`` in its file, a bound run on its command line: their saved
+    configs define the same problem, so the bound's share is tabulated; another intensity is another problem."""
+    from hicms.report.tables import problem_key
+
+    job, bound, other = tmp_path / "job", tmp_path / "bound", tmp_path / "other"
+    for folder, overrides in (
+        (job, ["+experiment=faults", "algorithm=ncms", "faults.intensity=0.5"]),
+        (bound, ["faults=heavy", "faults.intensity=0.5", "seed=1000"]),
+        (other, ["faults=heavy", "faults.intensity=0.75", "seed=1000"]),
+    ):
+        (folder / ".hydra").mkdir(parents=True)
+        OmegaConf.save(compose(overrides), folder / ".hydra" / "config.yaml")
+    assert problem_key(job, ["faults.intensity=0.5"]) == problem_key(
+        bound, ["faults=heavy", "faults.intensity=0.5"]
+    )
+    assert problem_key(other, []) != problem_key(bound, [])
+    # an inactive fault model is the fault-free network, whatever its preset
+    for folder, overrides in ((job, ["faults=heavy", "faults.intensity=0"]), (bound, [])):
+        OmegaConf.save(compose(overrides), folder / ".hydra" / "config.yaml")
+    assert problem_key(job, []) == problem_key(bound, [])
+
+
 def test_report_without_bounds_or_runs(tmp_path):
     (tmp_path / "empty").mkdir()
     summary = make_report(tmp_path / "empty", tmp_path / "report")

@@ -86,6 +86,7 @@ class Job:
     spec: dict[str, Any] | None = None
     error: str | None = None
     mtime: float = 0.0
+    folder: Path | None = None  # the job folder; None for a planned job without one
 
     @property
     def point(self) -> frozenset[str]:
@@ -213,6 +214,7 @@ def read_job(root: Path, job_dir: Path) -> Job | None:
         panel=info.get("panel"),
         result=result,
         spec=info.get("spec"),
+        folder=job_dir,
         error=error,
         mtime=result_path.stat().st_mtime if result_path.is_file() else 0.0,
     )

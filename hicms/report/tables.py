@@ -3,6 +3,7 @@ paper's table beside ours, and completed missions as a share of the upper bound.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from collections import defaultdict
@@ -12,6 +13,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
+from hicms.config import faults_active
 from hicms.experiment.spec import BOUND_FILE
 from hicms.paper_results import PAPER_ALGORITHMS, SCALABILITY
 from hicms.report.cells import (
@@ -33,8 +35,9 @@ from hicms.report.cells import (
     series_order,
     sort_values,
 )
-from hicms.report.jobs import NOT_PROBLEM, find_files, override_key
+from hicms.report.jobs import NOT_PROBLEM, find_files, override_key, read_yaml
 from hicms.stats import mean_ci95
+from hicms.version import IDENTITY_DEFAULTS
 
 # the series every ratio table divides by the others: the paper claims HICMS over each baseline
 HICMS_SERIES = "hicms"
@@ -277,12 +280,41 @@ class Bound:
     mode: str
     seed: int
     completed: float
-    problem: str
+    problem: str  # what identifies the problem instance (``problem_key``)
+    label: str  # its overrides, for the table
+
+
+# the configuration sections that define the problem a bound is computed for (not the algorithm or budgets)
+PROBLEM_SECTIONS = ("scenario", "ground", "time", "geometry", "links", "sgl", "missions", "mode", "resources")
 
 
 def problem_of(overrides) -> str:
     """The overrides that change the problem instance (not the algorithm, seed, scenario, mode, budgets)."""
     return " ".join(sorted(o for o in overrides if not NOT_PROBLEM.match(override_key(o))))
+
+
+def problem_key(folder: Path | None, overrides) -> str:
+    """The problem a job or a bound run solves: a digest of its saved config's problem sections (and its
+    fault model when one can fault), so that a job whose experiment file sets ``faults: heavy`` meets the
+    bound run that says so on its command line; the overrides where no config was saved."""
+    config = folder / ".hydra" / "config.yaml" if folder is not None else None
+    if config is None or not config.is_file():
+        return problem_of(overrides)
+    try:
+        cfg = read_yaml(config) or {}
+        node = {k: cfg[k] for k in PROBLEM_SECTIONS if k in cfg}
+        if faults_active(cfg.get("faults")):
+            node["faults"] = cfg["faults"]
+    except Exception:  # an unreadable config: the overrides still say the problem
+        return problem_of(overrides)
+    for key, legacy in IDENTITY_DEFAULTS.items():  # keys added later, at the value from before they were
+        *parents, last = key.split(".")
+        sub = node
+        for part in parents:
+            sub = sub.get(part) if isinstance(sub, dict) else None
+        if isinstance(sub, dict) and sub.get(last, object()) == legacy:
+            del sub[last]
+    return "config " + hashlib.sha256(json.dumps(node, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def gather_bounds(root: Path) -> list[Bound]:
@@ -298,6 +330,7 @@ def gather_bounds(root: Path) -> list[Bound]:
                     str(data["mode"]),
                     int(data["seed"]),
                     float(data["bound_completed"]),
+                    problem_key(path.parent, overrides),
                     problem_of(overrides),
                 )
             )
@@ -314,7 +347,7 @@ def bound_table(exp: Experiment, bounds: list[Bound]) -> tuple[str, list[dict[st
     for cell in (c for c in exp.cells if c.complete):
         for job in cell.runs.values():
             res = job.result
-            key = (res["scenario"], res["mode"], problem_of(job.overrides))
+            key = (res["scenario"], res["mode"], problem_key(job.folder, job.overrides))
             same = {b.seed: b.completed for b in bounds if (b.scenario, b.mode, b.problem) == key}
             if not same:
                 continue
@@ -331,8 +364,9 @@ def bound_table(exp: Experiment, bounds: list[Bound]) -> tuple[str, list[dict[st
     head = ["scenario", "mode", "problem overrides", "mean bound"] + series
     body, rows = [], []
     for key in sorted(percents, key=lambda k: (scenarios.index(k[0]), MODE_ORDER.get(k[1], 2), k[2])):
-        same = [b.completed for b in bounds if (b.scenario, b.mode, b.problem) == key]
-        line = [key[0], key[1], key[2] or "—", fmt(sum(same) / len(same))]
+        same = [b for b in bounds if (b.scenario, b.mode, b.problem) == key]
+        label = same[0].label
+        line = [key[0], key[1], label or "—", fmt(sum(b.completed for b in same) / len(same))]
         for s in series:
             values = percents[key].get(s)
             if not values:
@@ -346,7 +380,7 @@ def bound_table(exp: Experiment, bounds: list[Bound]) -> tuple[str, list[dict[st
                     "experiment": exp.name,
                     "scenario": key[0],
                     "mode": key[1],
-                    "problem": key[2],
+                    "problem": label,
                     "series": s,
                     "percent_of_bound": mean,
                     "ci95": ci,
