@@ -332,7 +332,7 @@ def build_contact_plan(cfg: PlanConfig, device: torch.device | str = "cpu") -> C
     sunlit = torch.empty((n_slots, offset), dtype=torch.float64, device=device)
     pos_eci = torch.empty((n_slots, offset, 3), dtype=torch.float64, device=device)
     chunk = max(1, SAMPLES_PER_CHUNK // max(offset, 1)) * sub
-    previous = None  # the margins at the first sample of this chunk's first slot, from the chunk before
+    previous = None  # the chunk before's margins from its last whole slot's end on (its slot in progress)
     for first in range(0, n_slots * sub + 1, chunk):
         times = sample_s[first : first + chunk]
         margin = torch.empty((len(times), offset), dtype=torch.float64, device=device)
