@@ -485,10 +485,31 @@ def test_an_archived_result_is_found_under_todays_identity_of_its_config(tmp_pat
         (job / "result.json").write_text(json.dumps(record))
         (job / ".hydra").mkdir()
         OmegaConf.save(cfg, job / ".hydra" / "config.yaml")
+        (job / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(point))
         taken = run_point(
             compose([*point, f"train.reuse_from={archive}"]), tmp_path / f"job_{version}", point
         )
         assert ("reused_from" in taken) is found
+
+
+def test_a_relaunched_job_folder_never_takes_its_old_result_for_another_configuration(tmp_path, monkeypatch):
+    """A sweep launched again into the same folder with a changed configuration (here an edited value under
+    the same overrides) has Hydra's new config in the job folder before the job runs: the old result,
+    recorded under the old identity, does not stand for the new job."""
+    point = ["+experiment=sgl_rate", "algorithm=ncms", "seed=0", *TINY]
+    job = tmp_path / "sweep" / "0"
+    run_point(compose(point), job, point)
+    changed = compose([*point, "resources.cs_battery_kj=150", "train.resume=true"])
+    (job / ".hydra").mkdir()
+    OmegaConf.save(changed, job / ".hydra" / "config.yaml")
+    (job / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(point))
+
+    def evaluated_again(*args, **kwargs):
+        raise RuntimeError("evaluated again")
+
+    monkeypatch.setattr(experiment_job, "evaluate", evaluated_again)
+    with pytest.raises(RuntimeError, match="evaluated again"):
+        run_point(changed, job, point)
 
 
 def test_a_job_takes_an_archived_result_of_the_same_configuration(tmp_path, monkeypatch):

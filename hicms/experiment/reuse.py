@@ -15,30 +15,38 @@ from hicms.experiment.spec import RESULT_FILE, sweep_jobs
 from hicms.version import RESULTS_VERSION
 
 
-def _identities_of(result_path: Path, record: dict[str, Any]) -> set[str]:
-    """A result's job identities: the one it recorded and, from its saved .hydra/config.yaml, the one today's
-    rules give it (``IDENTITY_DEFAULTS`` grows as keys are added, so a result recorded before a key's addition
-    keeps being found). A result of another ``results_version`` (absent: 1, the only version before it was
-    recorded) has only its recorded identity, which no current job has."""
+def _identities_of(result_path: Path, record: dict[str, Any], archived: bool = False) -> set[str]:
+    """A result's job identities: the one it recorded and, for an archived result (``archived``), the one
+    today's rules give its saved .hydra/config.yaml (``IDENTITY_DEFAULTS`` grows as keys are added, so a
+    result archived before a key's addition keeps being found).
+
+    Only an archive's config is read: in a job folder that a sweep launches again, Hydra rewrites the config
+    before the job decides whether its result stands, so that config may be another run's. An archived
+    config is the one archived with its result, and is trusted only when its overrides are the result's and
+    it ran under the current ``results_version`` (absent: 1, the only version before it was recorded)."""
     found = {str(record["identity"])} if record.get("identity") else set()
-    config = result_path.parent / ".hydra" / "config.yaml"
-    if record.get("results_version", 1) == RESULTS_VERSION and config.is_file():
-        try:
-            found.add(job_identity(OmegaConf.load(config)))
-        except Exception:  # an unreadable config identifies nothing
-            pass
+    hydra = result_path.parent / ".hydra"
+    if not archived or record.get("results_version", 1) != RESULTS_VERSION:
+        return found
+    try:
+        saved = [str(o) for o in OmegaConf.load(hydra / "overrides.yaml")]
+        if saved == [str(o) for o in record.get("overrides", [])]:
+            found.add(job_identity(OmegaConf.load(hydra / "config.yaml")))
+    except Exception:  # a missing or unreadable config identifies nothing
+        pass
     return found
 
 
-def finished_result(result_path: Path, identity: str) -> dict[str, Any] | None:
-    """The result at ``result_path`` when it finished (status ok) as a job of ``identity``, else None."""
+def finished_result(result_path: Path, identity: str, archived: bool = False) -> dict[str, Any] | None:
+    """The result at ``result_path`` when it finished (status ok) as a job of ``identity`` (for an archived
+    one, under today's rules too: ``_identities_of``), else None."""
     try:
         record = json.loads(result_path.read_text())
     except (OSError, ValueError):  # missing, unreadable, not text or not JSON: no finished result
         return None
     if not isinstance(record, dict) or record.get("status") != "ok":
         return None
-    return record if identity in _identities_of(result_path, record) else None
+    return record if identity in _identities_of(result_path, record, archived) else None
 
 
 # one index per archive folder and process: a launcher's worker process builds its own
@@ -58,7 +66,7 @@ def _archive_index(folder: Path) -> dict[str, Path]:
         except (OSError, ValueError):
             continue
         if isinstance(record, dict) and record.get("status") == "ok":
-            for identity in _identities_of(path, record):
+            for identity in _identities_of(path, record, archived=True):
                 index.setdefault(identity, path)
     _ARCHIVE_INDEXES[folder] = index
     return index
@@ -69,7 +77,7 @@ def reusable_result(folder: str | Path, identity: str) -> tuple[dict[str, Any], 
     the folder is indexed once per process (an archive does not change during a sweep), and a hit is read
     and checked again."""
     path = _archive_index(Path(folder).resolve()).get(identity)
-    record = None if path is None else finished_result(path, identity)
+    record = None if path is None else finished_result(path, identity, archived=True)
     return None if record is None else (record, path)
 
 
