@@ -1,0 +1,6 @@
+- scenario=k3
+- mode=common
+- faults=heavy
+- faults.intensity=0.25
+- seed=1000
+- bound.rel_gap=0.005
