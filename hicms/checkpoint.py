@@ -19,7 +19,7 @@ from omegaconf import OmegaConf
 
 from hicms.atomic import write_with
 from hicms.errors import HicmsError
-from hicms.version import IDENTITY_DEFAULTS, RESULTS_VERSION
+from hicms.version import RESULTS_VERSION
 
 
 class CheckpointError(HicmsError):
@@ -93,22 +93,18 @@ def _under(key: str, prefixes: tuple[str, ...]) -> bool:
 
 
 def comparable(flat: dict[str, Any]) -> dict[str, Any]:
-    """An identity without what an older checkpoint could not record and that changes nothing: keys at the
-    value from before they existed (``IDENTITY_DEFAULTS``) and an inactive ``faults`` section."""
-    from hicms.config import faults_active
+    """An identity without what an older checkpoint could not record and that changes nothing
+    (``hicms.config.without_unchanging``)."""
+    from hicms.config import without_unchanging
 
-    out = {k: v for k, v in flat.items() if not (k in IDENTITY_DEFAULTS and v == IDENTITY_DEFAULTS[k])}
-    faults: dict[str, Any] = {}
-    for key, value in out.items():
-        if key.startswith("faults."):
-            *parents, last = key.split(".")[1:]
-            node = faults
-            for part in parents:
-                node = node.setdefault(part, {})
-            node[last] = value
-    if not faults_active(faults or None):
-        out = {k: v for k, v in out.items() if not _under(k, ("faults",))}
-    return out
+    nested: dict[str, Any] = {}
+    for key, value in flat.items():
+        *parents, last = key.split(".")
+        node = nested
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return flatten(without_unchanging(nested))
 
 
 def differences(recorded: dict[str, Any], current: dict[str, Any], keys: tuple[str, ...] | None = None):

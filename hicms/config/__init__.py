@@ -48,6 +48,7 @@ from hicms.config.env import (
     ResourceConfig,
     env_setup,
     faults_active,
+    without_unchanging,
 )
 from hicms.config.plan import (
     ConstellationConfig,
@@ -113,5 +114,6 @@ __all__ = [
     "require_scenario_name",
     "resolve_data_path",
     "shipped",
+    "without_unchanging",
     "to_container",
 ]

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hicms.config.base import MISSION_TYPES, build, require, to_container
+from hicms.version import IDENTITY_DEFAULTS
 
 PRIORITY_ATTRIBUTES = ("delay_tolerance", "arrival_rate", "data_volume")
 
@@ -258,6 +259,23 @@ class FaultConfig:
 def faults_active(node: Any) -> bool:
     """Whether a composed ``faults`` section (a mapping, or None where the key is absent) can fault."""
     return node is not None and build(FaultConfig, node, "faults").active
+
+
+def without_unchanging(node: dict[str, Any]) -> dict[str, Any]:
+    """``node``, a configuration as nested mappings (changed in place and returned), without what changes no
+    result and older records lack: keys at the value that reproduces the behaviour from before they existed
+    (``IDENTITY_DEFAULTS``) and an inactive ``faults`` section (the fault-free network). Job identities,
+    checkpoint identities and the report's problems all compare configurations through it."""
+    for key, legacy in IDENTITY_DEFAULTS.items():
+        *parents, last = key.split(".")
+        sub: Any = node
+        for part in parents:
+            sub = sub.get(part) if isinstance(sub, dict) else None
+        if isinstance(sub, dict) and last in sub and sub[last] == legacy:
+            del sub[last]
+    if not faults_active(node.get("faults")):
+        node.pop("faults", None)
+    return node
 
 
 @dataclass

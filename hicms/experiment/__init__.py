@@ -16,7 +16,6 @@ hicms.report`` reads these files.
 from __future__ import annotations
 
 from hicms.experiment.identity import (
-    IDENTITY_DEFAULTS,
     NOT_IDENTITY,
     effective_eval_seed,
     job_identity,
@@ -56,7 +55,6 @@ __all__ = [
     "DOMAIN_METRICS",
     "EPISODE_METRICS",
     "EPISODE_X",
-    "IDENTITY_DEFAULTS",
     "NOT_IDENTITY",
     "BOUND_FILE",
     "RESULT_FILE",

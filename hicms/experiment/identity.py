@@ -9,9 +9,9 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from hicms.config import faults_active, file_digest, integer_key
+from hicms.config import file_digest, integer_key, without_unchanging
 from hicms.experiment.spec import ExperimentConfig
-from hicms.version import IDENTITY_DEFAULTS, RESULTS_VERSION
+from hicms.version import RESULTS_VERSION
 
 # configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, and
 # the experiment's own labels (its evaluation seed stride enters through the effective evaluation seed)
@@ -32,16 +32,14 @@ def job_identity(cfg: Any) -> str:
     container = OmegaConf.to_container(cfg, resolve=False)
     structure = OmegaConf.select(cfg, "algorithm.action_structure", default=None)
     unread = [key for key, reader in STRUCTURE_KEYS.items() if structure != reader]
-    for key in (*NOT_IDENTITY, *IDENTITY_DEFAULTS, *unread):
+    for key in (*NOT_IDENTITY, *unread):
         *parents, last = key.split(".")
         node = container
         for part in parents:
             node = node.get(part, {}) if isinstance(node, dict) else {}
-        if isinstance(node, dict) and last in node:
-            if key in NOT_IDENTITY or key in unread or node[last] == IDENTITY_DEFAULTS[key]:
-                node.pop(last)
-    if not faults_active(container.get("faults")):  # every inactive fault model is the fault-free network
-        container.pop("faults", None)
+        if isinstance(node, dict):
+            node.pop(last, None)
+    without_unchanging(container)
     digests = tle_digests(cfg)
     for key in digests:  # a TLE file is its contents, wherever it lies (Walker identities are unchanged)
         container["scenario"]["domains"][key]["constellation"].pop("tle_file")

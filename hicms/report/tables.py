@@ -13,7 +13,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from hicms.config import faults_active
+from hicms.config import without_unchanging
 from hicms.experiment.spec import BOUND_FILE
 from hicms.paper_results import PAPER_ALGORITHMS, SCALABILITY
 from hicms.report.cells import (
@@ -37,7 +37,6 @@ from hicms.report.cells import (
 )
 from hicms.report.jobs import NOT_PROBLEM, find_files, override_key, read_yaml
 from hicms.stats import mean_ci95
-from hicms.version import IDENTITY_DEFAULTS
 
 # the series every ratio table divides by the others: the paper claims HICMS over each baseline
 HICMS_SERIES = "hicms"
@@ -302,18 +301,9 @@ def problem_key(folder: Path | None, overrides) -> str:
         return problem_of(overrides)
     try:
         cfg = read_yaml(config) or {}
-        node = {k: cfg[k] for k in PROBLEM_SECTIONS if k in cfg}
-        if faults_active(cfg.get("faults")):
-            node["faults"] = cfg["faults"]
+        node = without_unchanging({k: cfg[k] for k in (*PROBLEM_SECTIONS, "faults") if k in cfg})
     except Exception:  # an unreadable config: the overrides still say the problem
         return problem_of(overrides)
-    for key, legacy in IDENTITY_DEFAULTS.items():  # keys added later, at the value from before they were
-        *parents, last = key.split(".")
-        sub = node
-        for part in parents:
-            sub = sub.get(part) if isinstance(sub, dict) else None
-        if isinstance(sub, dict) and sub.get(last, object()) == legacy:
-            del sub[last]
     return "config " + hashlib.sha256(json.dumps(node, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
