@@ -5,8 +5,10 @@ The machine's speed drifts by up to 2x within an hour, so two benchmark runs min
 versions. Here the two versions train in turn, ``--pairs`` times, in alternating order (old first, then new
 first, ...): each a fresh process (``python -m hicms.train``, the old commit's ``hicms`` and ``conf`` extracted
 by ``git archive`` and put first on its ``PYTHONPATH``) training ``--episodes`` episodes of the same seed with
-the same settings. A training's own clock (``train_s`` of its ``train_summary.json``: collection and updates,
-without start-up and the final evaluation) is the measurement; the ratio of the two versions' median
+the same settings (each under the readings from before the newer keys existed, ``earlier_readings``, so that
+both train the same algorithm). A training's own clock (``train_s`` of its
+``train_summary.json``: collection and updates, without start-up and the final evaluation) is the
+measurement; the ratio of the two versions' median
 episodes per second is the speed-up. Each pair's training MCR histories are compared as well: "identical"
 means every episode's MCR agrees to the last bit.
 
@@ -26,12 +28,36 @@ from pathlib import Path
 
 from lockstep_ab import extract
 
+from hicms.version import IDENTITY_DEFAULTS
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def train_once(code: Path, out: Path, args: argparse.Namespace) -> dict:
-    """One training of ``code`` into ``out``: its train_summary.json."""
+def earlier_readings(code: Path) -> list[str]:
+    """Overrides that give ``code`` the env's and the learner's behaviour from before their newer keys
+    existed (``IDENTITY_DEFAULTS``), for the keys its configuration has (an older commit may lack them: it
+    then behaves so already); both versions so train the same algorithm."""
+    sections = ("env", "algorithm", "mode")
+    wanted = {k: v for k, v in IDENTITY_DEFAULTS.items() if k.split(".")[0] in sections}
+    probe = (
+        "import json, sys; from omegaconf import OmegaConf; from hicms.config import compose; "
+        "cfg = compose(['scenario=k3', 'mode=common']); "
+        "print(json.dumps([k for k in sys.argv[1:] if OmegaConf.select(cfg, k, default='<absent>') != '<absent>']))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(code)}
+    done = subprocess.run(
+        [sys.executable, "-c", probe, *wanted], cwd=code, env=env, capture_output=True, text=True
+    )
+    if done.returncode != 0:
+        sys.exit(f"train_ab: could not compose the configuration of {code}:\n{done.stderr[-2000:]}")
+    return [f"{key}={json.dumps(wanted[key])}" for key in json.loads(done.stdout)]
+
+
+def train_once(code: Path, out: Path, args: argparse.Namespace, extra: list[str]) -> dict:
+    """One training of ``code`` into ``out`` (``extra``: overrides for this version): its
+    train_summary.json."""
     overrides = [
+        *extra,
         "scenario=k3",
         "mode=common",
         "seed=0",
@@ -67,6 +93,7 @@ def main() -> None:
         old = Path(tmp) / "old"
         extract(args.commit, old)
         codes = {"old": old, "new": ROOT}
+        readings = {name: earlier_readings(code) for name, code in codes.items()}
         rates: dict[str, list[float]] = {"old": [], "new": []}
         identical = True
         print(
@@ -77,7 +104,7 @@ def main() -> None:
             order = ["old", "new"] if pair % 2 == 0 else ["new", "old"]
             histories = {}
             for name in order:
-                summary = train_once(codes[name], Path(tmp) / f"{name}{pair}", args)
+                summary = train_once(codes[name], Path(tmp) / f"{name}{pair}", args, readings[name])
                 rates[name].append(summary["episodes"] / summary["train_s"])
                 histories[name] = [h["mcr"] for h in summary["history"]]
             same = histories["old"] == histories["new"]

@@ -17,8 +17,9 @@ import time
 import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
+from hicms.algorithms import agent_for
 from hicms.config import compose
-from hicms.experiment.train import build_agent, env_from_config
+from hicms.env.cms_env import env_for
 from hicms.network.contact_plan import build_contact_plan
 from hicms.run_config import check_run
 
@@ -61,11 +62,11 @@ def main() -> None:
     cfg = compose(["scenario=k3", "mode=common", "seed=0", f"train.envs={args.envs}"])
     run = check_run(cfg, "train")
     plan = build_contact_plan(run.plan)
-    env = env_from_config(cfg, plan=plan, batch_size=args.envs, seed=0)
-    agent = build_agent(cfg, env)
+    env = env_for(run.plan, run.env, plan, run.root.device, 0, batch_size=args.envs)
+    agent = agent_for(run.algorithm, env, 0)
     per_slot, frames = collect(env, agent, args.slots)
-    wide = env_from_config(cfg, plan=plan, batch_size=3 * args.envs, seed=0)
-    wide_slot, _ = collect(wide, build_agent(cfg, wide), args.slots // 2)
+    wide = env_for(run.plan, run.env, plan, run.root.device, 0, batch_size=3 * args.envs)
+    wide_slot, _ = collect(wide, agent_for(run.algorithm, wide, 0), args.slots // 2)
 
     window = run.algorithm.a2c.minibatch_slots
     # [B, T] as the collector hands it over (the first frame's root lacks the keys step_mdp carries over)

@@ -106,3 +106,51 @@ def test_an_integer_setting_reads_a_whole_float_as_its_integer():
     assert type(integer_key(cfg, "eval.episodes")) is int
     assert env_setup(cfg).mode.burst.survival_slots == 3
     assert type(env_setup(cfg).mode.burst.survival_slots) is int
+
+
+def test_the_shipped_files_are_the_one_place_of_every_value():
+    """The typed sections of the plan, the env, the physics and the run declare no values: conf/ holds each
+    one, so a value cannot differ between the code and what a run composes; a key missing from a
+    configuration is named, not filled in."""
+    import dataclasses
+
+    from hicms.algorithms.a2c import A2CConfig
+    from hicms.bound.program import BoundConfig
+    from hicms.config import (
+        BurstConfig,
+        EnvConfig,
+        EnvSetup,
+        FaultConfig,
+        GeometryConfig,
+        MissionGenConfig,
+        ModeConfig,
+        OutageConfig,
+        PlanConfig,
+        PriorityConfig,
+        RainConfig,
+        ResourceConfig,
+        TimeConfig,
+        plan_config,
+    )
+    from hicms.physics.links import LinkBudget, SglChannel
+    from hicms.run_config import EvalConfig, ExportConfig, RootConfig, TrainConfig
+
+    sections = (
+        LinkBudget, SglChannel, TimeConfig, GeometryConfig, PlanConfig, PriorityConfig, MissionGenConfig,
+        BurstConfig, ModeConfig, ResourceConfig, EnvConfig, OutageConfig, RainConfig, FaultConfig, EnvSetup,
+        A2CConfig, TrainConfig, EvalConfig, RootConfig, ExportConfig, BoundConfig,
+    )  # fmt: skip
+    for cls in sections:
+        with_values = [f.name for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING]
+        with_values += [
+            f.name for f in dataclasses.fields(cls) if f.default_factory is not dataclasses.MISSING
+        ]
+        assert not with_values, f"{cls.__name__} declares values for {with_values}"
+    cfg = compose([])
+    del cfg.time.n_slots
+    with pytest.raises(ConfigError, match=r"^time\.n_slots: missing required key$"):
+        plan_config(cfg)
+    cfg = compose([])
+    del cfg.env.relay_credit
+    with pytest.raises(ConfigError, match=r"^env\.relay_credit: missing required key$"):
+        env_setup(cfg)

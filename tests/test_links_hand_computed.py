@@ -7,6 +7,7 @@ import math
 import pytest
 import torch
 
+from hicms.config import LinkConfig, SglConfig, shipped
 from hicms.physics.links import LinkBudget, SglChannel, geocentric_angle_rad, srr_feasible, theta_max_rad
 
 CLEARANCE_KM = 6378.137 + 80.0  # Earth radius + the default atmosphere margin
@@ -84,7 +85,7 @@ def test_isl_budget_at_a_hand_computed_range():
     fspl_db = 20.0 * math.log10(4.0 * math.pi * 3.5e6 * 26.0e9 / 299792458.0)
     rate_db = 10.0 * math.log10(20.0) + 70.0 - fspl_db - 10.0 * math.log10(1.380649e-23 * 500.0) - 12.6
     assert 10.0 ** (rate_db / 10.0) / 1e6 == pytest.approx(109.42, abs=0.01)
-    budget = LinkBudget()
+    budget = shipped(LinkConfig, "config.yaml", "links")  # the values of the hand computation
     assert float(budget.rate_mbps(km(3500.0))) == pytest.approx(10.0 ** (rate_db / 10.0) / 1e6, rel=1e-9)
     # the documented knees: 160 Mbps at ~2,900 km, 80 Mbps at ~4,100 km; clipped beyond them
     assert float(budget.rate_mbps(km(2894.0))) == pytest.approx(160.0, abs=0.1)
@@ -93,22 +94,22 @@ def test_isl_budget_at_a_hand_computed_range():
 
 
 def test_sgl_channel_fixed_and_shannon():
-    assert SglChannel().rate_mbps(km(1000.0, 3000.0)).tolist() == [60.0, 60.0]
+    assert shipped(SglConfig, "config.yaml", "sgl").rate_mbps(km(1000.0, 3000.0)).tolist() == [60.0, 60.0]
     # Shannon, X band at 2000 km: 20 W, 6 + 45 dBi, 3 dB loss, 300 K, 20 MHz
     fspl = (4.0 * math.pi * 2.0e6 * 8.2e9 / 299792458.0) ** 2
     snr = 20.0 * 10.0 ** ((6.0 + 45.0 - 3.0) / 10.0) / (1.380649e-23 * 300.0 * 20.0e6 * fspl)
     expected = 20.0e6 * math.log2(1.0 + snr) / 1e6
-    assert float(SglChannel(model="shannon").rate_mbps(km(2000.0))) == pytest.approx(expected, rel=1e-9)
+    assert float(
+        shipped(SglConfig, "config.yaml", "sgl", model="shannon").rate_mbps(km(2000.0))
+    ) == pytest.approx(expected, rel=1e-9)
 
 
-def test_the_shipped_link_and_sgl_settings_are_the_physics_defaults():
-    """conf/config.yaml's links and sgl sections (what every run composes) are the defaults of the physics
-    dataclasses, which the config's typed sections are."""
-    import dataclasses
-
+def test_the_config_sections_are_the_physics_objects():
+    """A run's typed links and sgl sections are the physics' budget and channel themselves: the values the
+    contact plan uses are the composed ones, with nothing in between."""
     from hicms.config import compose, plan_config
 
-    plan = plan_config(compose([]))
+    plan = plan_config(compose(["sgl.fixed_rate_mbps=25", "links.margin_db=4.5"]))
     assert isinstance(plan.links, LinkBudget) and isinstance(plan.sgl, SglChannel)
-    assert dataclasses.asdict(plan.links) == dataclasses.asdict(LinkBudget())
-    assert dataclasses.asdict(plan.sgl) == dataclasses.asdict(SglChannel())
+    assert plan.sgl.rate_mbps(km(1000.0)).tolist() == [25.0]
+    assert (plan.links.margin_db, plan.links.min_rate_mbps) == (4.5, 80.0)

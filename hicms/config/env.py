@@ -4,7 +4,7 @@ readings and faults."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from hicms.config.base import MISSION_TYPES, build, require, to_container
@@ -15,8 +15,8 @@ PRIORITY_ATTRIBUTES = ("delay_tolerance", "arrival_rate", "data_volume")
 
 @dataclass
 class PriorityConfig:
-    attribute_order: list[str] = field(default_factory=lambda: list(PRIORITY_ATTRIBUTES))
-    values: dict[str, dict[str, float]] = field(default_factory=dict)
+    attribute_order: list[str]
+    values: dict[str, dict[str, float]]
 
     def validate(self, path: str) -> None:
         require(
@@ -50,8 +50,8 @@ class PriorityConfig:
 
 @dataclass
 class MissionGenConfig:
-    generation: str = "poisson"  # poisson | exact
-    priority: PriorityConfig = field(default_factory=PriorityConfig)
+    generation: str  # poisson | exact
+    priority: PriorityConfig
 
     def validate(self, path: str) -> None:
         require(
@@ -64,12 +64,12 @@ class MissionGenConfig:
 
 @dataclass
 class BurstConfig:
-    enabled: bool = False
-    share: float = 0.0
-    rate_per_sat_slot: float | None = None
-    rate_on_top: bool = False
-    survival_slots: int = 3
-    volume_gbit: float = 1.0
+    enabled: bool
+    share: float
+    rate_per_sat_slot: float | None
+    rate_on_top: bool
+    survival_slots: int
+    volume_gbit: float
 
     def validate(self, path: str) -> None:
         require(0.0 <= self.share <= 1.0, f"{path}.share", self.share, "a share must lie in [0, 1]")
@@ -86,23 +86,23 @@ class BurstConfig:
 
 @dataclass
 class ModeConfig:
-    name: str = "common"
-    burst: BurstConfig = field(default_factory=BurstConfig)
+    name: str
+    burst: BurstConfig
 
 
 @dataclass
 class ResourceConfig:
-    ncs_storage_gbit: float = 60.0
-    cs_storage_gbit: float = 120.0
-    ncs_battery_kj: float = 100.0
-    cs_battery_kj: float = 200.0
-    sgl_tx_power_w: float = 20.0
-    isl_tx_power_w: float = 20.0
-    rx_power_w: float = 10.0
-    nominal_power_w: float = 5.0
-    harvest_power_w: float = 20.0
-    depth_of_discharge: float = 0.75
-    initial_battery_fraction: float = 1.0
+    ncs_storage_gbit: float
+    cs_storage_gbit: float
+    ncs_battery_kj: float
+    cs_battery_kj: float
+    sgl_tx_power_w: float
+    isl_tx_power_w: float
+    rx_power_w: float
+    nominal_power_w: float
+    harvest_power_w: float
+    depth_of_discharge: float
+    initial_battery_fraction: float
 
     def validate(self, path: str) -> None:
         for name in ("ncs_storage_gbit", "cs_storage_gbit", "ncs_battery_kj", "cs_battery_kj"):
@@ -152,26 +152,16 @@ TMS_AUX_WHEN = ("always", "no_station")
 
 @dataclass
 class EnvConfig:
-    batch_size: int = 1
-    action_structure: str = "hierarchical"
-    reward_scale_gbit: float = 6.0
-    # raise on an out-of-range or masked action (a check per step); false trusts the policy
-    check_actions: bool = True
-    # the CS's TMS state: "mean" (the paper: mean of the BMS joint state, then the IDL partners) or
-    # "own_and_mean" (the CS's own state first, so the TMS sees whether it can downlink itself)
-    tms_state: str = "mean"
-    # "individual" (the paper: each agent's own Pr - Pe) or "team" (every agent gets the scenario's delivered
-    # minus rejected volume per satellite: a shared reward that charges each agent for congestion it causes)
-    reward: str = "individual"
-    # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md): "store_forward" (the credit of a later
-    # downlink by the chosen relay, under the paper's conditions, is paid to the relay decision that earned
-    # it), "same_slot" (a relay that downlinks sends on what it accepted in the same slot; the sender is
-    # credited under the paper's conditions), "none" (the paper's X~ under one hop per slot) or
-    # "unconditional" (an origin is credited with every relayed mission of its that anyone downlinks)
-    relay_credit: str = "store_forward"
-    # when the TMS may choose an auxiliary domain: "no_station" (only when the CS itself has no station in
-    # view) or "always" (whenever its IDL is feasible)
-    tms_aux_when: str = "no_station"
+    """``env.*``: the env's readings of the paper; each key's meaning and value are in conf/config.yaml."""
+
+    batch_size: int
+    action_structure: str
+    reward_scale_gbit: float
+    check_actions: bool
+    tms_state: str
+    reward: str
+    relay_credit: str
+    tms_aux_when: str
 
     def validate(self, path: str) -> None:
         require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")
@@ -207,8 +197,8 @@ class OutageConfig:
     """A two-state (up / down) Markov process per element and slot: up spells last ``mean_up_h`` hours and
     down spells ``mean_down_min`` minutes on average (geometric in slots); ``mean_up_h = 0`` never fails."""
 
-    mean_up_h: float = 0.0
-    mean_down_min: float = 30.0
+    mean_up_h: float
+    mean_down_min: float
 
     def validate(self, path: str) -> None:
         require(self.mean_up_h >= 0, f"{path}.mean_up_h", self.mean_up_h, "must be >= 0 (0: never fails)")
@@ -220,9 +210,9 @@ class RainConfig:
     """Rain fade per station: a two-state (clear / rain) Markov process per slot; while it rains the station's
     SGL rates are multiplied by ``rate_factor``; ``mean_clear_h = 0`` never rains."""
 
-    mean_clear_h: float = 0.0
-    mean_rain_min: float = 30.0
-    rate_factor: float = 0.5
+    mean_clear_h: float
+    mean_rain_min: float
+    rate_factor: float
 
     def validate(self, path: str) -> None:
         require(
@@ -238,13 +228,13 @@ class FaultConfig:
     outages and satellite safe mode, drawn from each episode's own stream. ``intensity`` multiplies every
     onset rate (failures and rain), so 0 is the fault-free network and one preset spans a range of points."""
 
-    name: str = "none"
-    intensity: float = 1.0
-    isl: OutageConfig = field(default_factory=OutageConfig)
-    idl: OutageConfig = field(default_factory=OutageConfig)
-    station: OutageConfig = field(default_factory=OutageConfig)
-    safe_mode: OutageConfig = field(default_factory=OutageConfig)
-    rain: RainConfig = field(default_factory=RainConfig)
+    name: str
+    intensity: float
+    isl: OutageConfig
+    idl: OutageConfig
+    station: OutageConfig
+    safe_mode: OutageConfig
+    rain: RainConfig
 
     def validate(self, path: str) -> None:
         require(self.intensity >= 0, f"{path}.intensity", self.intensity, "must be >= 0 (0: no faults)")
@@ -282,11 +272,11 @@ def without_unchanging(node: dict[str, Any]) -> dict[str, Any]:
 class EnvSetup:
     """Everything the environment depends on beyond the contact plan."""
 
-    missions: MissionGenConfig = field(default_factory=MissionGenConfig)
-    mode: ModeConfig = field(default_factory=ModeConfig)
-    resources: ResourceConfig = field(default_factory=ResourceConfig)
-    env: EnvConfig = field(default_factory=EnvConfig)
-    faults: FaultConfig = field(default_factory=FaultConfig)
+    missions: MissionGenConfig
+    mode: ModeConfig
+    resources: ResourceConfig
+    env: EnvConfig
+    faults: FaultConfig
 
 
 def env_setup(cfg: Any) -> EnvSetup:

@@ -400,9 +400,9 @@ def check_epoch(key: str, text: str) -> None:
 
 @dataclass
 class TimeConfig:
-    epoch_utc: str = "2022-10-15T04:00:00Z"
-    slot_s: float = 100.0
-    n_slots: int = 216
+    epoch_utc: str
+    slot_s: float
+    n_slots: int
 
     def validate(self, path: str) -> None:
         check_epoch(f"{path}.epoch_utc", self.epoch_utc)
@@ -414,10 +414,10 @@ class TimeConfig:
 
 @dataclass
 class GeometryConfig:
-    propagator: str = "j2"  # kepler | j2 (secular J2 drift of RAAN, perigee and mean anomaly)
-    elevation_mask_deg: float = 10.0
-    los_margin_km: float = 80.0
-    sunlight_substeps: int = 10
+    propagator: str  # kepler | j2 (secular J2 drift of RAAN, perigee and mean anomaly)
+    elevation_mask_deg: float
+    los_margin_km: float
+    sunlight_substeps: int
 
     def validate(self, path: str) -> None:
         require(
@@ -441,7 +441,8 @@ class GeometryConfig:
 
 @dataclass(frozen=True)
 class LinkConfig(LinkBudget):
-    """``links.*``: the ISL/IDL budget, its fields and defaults those of ``hicms.physics.links.LinkBudget``."""
+    """``links.*``: the ISL/IDL budget, its fields those of
+    ``hicms.physics.links.LinkBudget``, its values in conf/config.yaml."""
 
     def validate(self, path: str) -> None:
         for name in ("tx_power_w", "frequency_hz", "noise_temperature_k"):
@@ -463,7 +464,8 @@ class LinkConfig(LinkBudget):
 
 @dataclass(frozen=True)
 class SglConfig(SglChannel):
-    """``sgl.*``: the SGL rate model, its fields and defaults those of ``hicms.physics.links.SglChannel``
+    """``sgl.*``: the SGL rate model, its fields those of
+    ``hicms.physics.links.SglChannel``, its values in conf/config.yaml
     (``model``: fixed | shannon)."""
 
     def validate(self, path: str) -> None:
@@ -486,10 +488,10 @@ class PlanConfig:
 
     scenario: ScenarioConfig
     ground: GroundConfig
-    time: TimeConfig = field(default_factory=TimeConfig)
-    geometry: GeometryConfig = field(default_factory=GeometryConfig)
-    links: LinkConfig = field(default_factory=LinkConfig)
-    sgl: SglConfig = field(default_factory=SglConfig)
+    time: TimeConfig
+    geometry: GeometryConfig
+    links: LinkConfig
+    sgl: SglConfig
 
 
 def plan_config(cfg: Any) -> PlanConfig:

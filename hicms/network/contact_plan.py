@@ -23,6 +23,7 @@ from hicms.config import (
     StationConfig,
     TimeConfig,
     resolve_data_path,
+    shipped,
 )
 from hicms.network.constellation import grid_findings, organise_tles
 from hicms.network.topology import KIND_IDL, DomainLayout, Topology, build_topology
@@ -133,7 +134,7 @@ def scenario_epoch(cfg: PlanConfig, tles: dict[str, list[tuple[str, str, str]]])
         return parse_epoch_utc(chosen)
     if not tles:
         return parse_epoch_utc(cfg.time.epoch_utc)
-    if chosen is None and cfg.time.epoch_utc != TimeConfig.epoch_utc:
+    if chosen is None and cfg.time.epoch_utc != shipped(TimeConfig, "config.yaml", "time").epoch_utc:
         raise ConfigError(
             f"time.epoch_utc={cfg.time.epoch_utc!r}: a scenario that flies TLEs starts at its TLEs' epoch, "
             "and time.epoch_utc is not used; to fly the TLEs at another time set "

@@ -36,20 +36,20 @@ def srr_feasible(r1: torch.Tensor, r2: torch.Tensor, clearance_radius_km: float)
 class LinkBudget:
     """ISL/IDL budget of the paper's Cs^t: rate = P G_t G_r / (k T_n (Eb/N0) L M), L the free-space loss.
 
-    Defaults describe a Ka-band ISL terminal (26 GHz, 0.3 m dishes of 35 dBi, 500 K, BPSK at BER 1e-5 with
-    Eb/N0 = 9.6 dB, 3 dB margin); with the paper's P_sst = 20 W the rate is 160 Mbps at ~2,900 km and 80 Mbps at
-    ~4,100 km, and the paper's range [80, 160] Mbps clips the rest.
+    The shipped values (conf/config.yaml, ``links``) describe a Ka-band ISL terminal (26 GHz, 0.3 m dishes of
+    35 dBi, 500 K, BPSK at BER 1e-5 with Eb/N0 = 9.6 dB, 3 dB margin); with the paper's P_sst = 20 W the rate
+    is 160 Mbps at ~2,900 km and 80 Mbps at ~4,100 km, and the paper's range [80, 160] Mbps clips the rest.
     """
 
-    tx_power_w: float = 20.0
-    frequency_hz: float = 26.0e9
-    tx_gain_dbi: float = 35.0
-    rx_gain_dbi: float = 35.0
-    noise_temperature_k: float = 500.0
-    ebn0_required_db: float = 9.6
-    margin_db: float = 3.0
-    min_rate_mbps: float = 80.0
-    max_rate_mbps: float = 160.0
+    tx_power_w: float
+    frequency_hz: float
+    tx_gain_dbi: float
+    rx_gain_dbi: float
+    noise_temperature_k: float
+    ebn0_required_db: float
+    margin_db: float
+    min_rate_mbps: float
+    max_rate_mbps: float
 
     def rate_mbps(self, slant_range_km: torch.Tensor) -> torch.Tensor:
         """Achievable rate at a slant range, clipped to [min_rate_mbps, max_rate_mbps]."""
@@ -65,15 +65,15 @@ class LinkBudget:
 class SglChannel:
     """SGL rate: fixed (the paper's simulations) or Shannon's B log2(1 + SNR) with free-space loss."""
 
-    model: str = "fixed"
-    fixed_rate_mbps: float = 60.0
-    tx_power_w: float = 20.0
-    frequency_hz: float = 8.2e9
-    bandwidth_hz: float = 20.0e6
-    tx_gain_dbi: float = 6.0
-    rx_gain_dbi: float = 45.0
-    propagation_loss_db: float = 3.0
-    noise_temperature_k: float = 300.0
+    model: str
+    fixed_rate_mbps: float
+    tx_power_w: float
+    frequency_hz: float
+    bandwidth_hz: float
+    tx_gain_dbi: float
+    rx_gain_dbi: float
+    propagation_loss_db: float
+    noise_temperature_k: float
 
     def rate_mbps(self, slant_range_km: torch.Tensor) -> torch.Tensor:
         if self.model == "fixed":
