@@ -129,6 +129,10 @@ env:
   # CS has no station in view, when the paper's TMS_pro can pay an auxiliary domain) or always (whenever its
   # IDL is feasible, the paper's A_TMS)
   tms_aux_when: no_station
+  # what each entity of an observation shows: paper (B~, E~, Ce~, Rs~: storage, energy, SGL rate, remaining
+  # survival) or lookahead (beyond the paper: also the slots to the satellite's next station contact in the
+  # contact plan, which CGR plans on too; under faults the plan's, not the realized one: docs/model.md)
+  observation: paper
 
 train:
   # scenarios simulated side by side per rollout; episodes are counted over all of them

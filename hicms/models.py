@@ -1,8 +1,8 @@
 """The paper's actor and critic networks as TensorDictModules, one set of parameters per agent.
 
 Each network reads a joint state [..., n_agents, 4, E] (4 feature types x E entities: the satellite and its
-relays), passes each feature type through its own FC input layer, concatenates the four outputs, applies one
-more FC layer (ReLU throughout) and ends in a linear head: logits for a masked softmax (actor) or a value
+relays; a fifth feature type under ``env.observation=lookahead``, beyond the paper), passes each feature type
+through its own FC input layer, concatenates the outputs, applies one more FC layer (ReLU throughout) and ends in a linear head: logits for a masked softmax (actor) or a value
 (critic). Parameters are stacked over agents and applied in one batched matmul per layer, as TorchRL's
 ``MultiAgentMLP(share_params=False)`` does; ``share_params=True`` uses one set for the whole group.
 """
@@ -16,9 +16,7 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.modules import MaskedCategorical, ProbabilisticActor
 
-from hicms.env.structures import Stage
-
-FEATURE_TYPES = 4
+from hicms.env.structures import PAPER_FEATURES, Stage
 
 
 def batched_orthogonal(shape: tuple[int, ...], gain: float) -> torch.Tensor:
@@ -52,11 +50,12 @@ class AgentLinear(nn.Module):
 
 
 class FourBranchNet(nn.Module):
-    """Four FC input branches (one per feature type), concatenated, one FC layer, a linear head.
+    """Four FC input branches (one per feature type; ``n_features`` of them beyond the paper), concatenated,
+    one FC layer, a linear head.
 
     The layers run agent-major: every row of the batch (its leading dims flattened, M rows) passes each
     agent's (and branch's) weights in one ``bmm`` over agents, activations stay in that [agents, M, width]
-    layout between layers (one reordering, where the four branches are concatenated), and bias and ReLU are
+    layout between layers (one reordering, where the branches are concatenated), and bias and ReLU are
     applied in place. This is the arithmetic of ``einsum("...ni,nio->...no")`` layer by layer, bit for bit,
     with fewer copies of the activations (docs/performance.md)."""
 
@@ -69,15 +68,14 @@ class FourBranchNet(nn.Module):
         hidden_width: int,
         share_params: bool,
         head_gain: float,
+        n_features: int = len(PAPER_FEATURES),
     ):
         super().__init__()
         relu_gain = math.sqrt(2.0)
         self.branches = AgentLinear(
-            n_agents, n_entities, branch_width, share_params, relu_gain, lead=(FEATURE_TYPES,)
+            n_agents, n_entities, branch_width, share_params, relu_gain, lead=(n_features,)
         )
-        self.joint = AgentLinear(
-            n_agents, FEATURE_TYPES * branch_width, hidden_width, share_params, relu_gain
-        )
+        self.joint = AgentLinear(n_agents, n_features * branch_width, hidden_width, share_params, relu_gain)
         self.head = AgentLinear(n_agents, hidden_width, n_out, share_params, head_gain)
 
     def forward(self, joint_state: torch.Tensor) -> torch.Tensor:
@@ -109,6 +107,7 @@ def make_actor(stage: Stage, branch_width: int, hidden_width: int, share_params:
         hidden_width,
         share_params,
         head_gain=0.01,
+        n_features=stage.n_features,
     )
     logits = TensorDictModule(net, in_keys=[stage.observation], out_keys=[stage.entry("logits")])
     return ProbabilisticActor(
@@ -124,7 +123,14 @@ def make_actor(stage: Stage, branch_width: int, hidden_width: int, share_params:
 def make_critic(stage: Stage, branch_width: int, hidden_width: int, share_params: bool) -> TensorDictModule:
     """Linear-head critic writing the stage's state value."""
     net = FourBranchNet(
-        stage.n_agents, stage.n_entities, 1, branch_width, hidden_width, share_params, head_gain=1.0
+        stage.n_agents,
+        stage.n_entities,
+        1,
+        branch_width,
+        hidden_width,
+        share_params,
+        head_gain=1.0,
+        n_features=stage.n_features,
     )
     return TensorDictModule(net, in_keys=[stage.observation], out_keys=[stage.entry("state_value")])
 

@@ -21,6 +21,7 @@ IDENTITY_DEFAULTS = {
     "eval.allow_changed": [],
     "env.relay_credit": "unconditional",
     "env.tms_aux_when": "always",
+    "env.observation": "paper",
     "algorithm.advantage": "td0",
     "algorithm.gae_lambda": 0.95,
     "algorithm.normalize_advantage": False,

@@ -148,6 +148,7 @@ TMS_STATES = ("mean", "own_and_mean")
 REWARDS = ("individual", "team")
 RELAY_CREDITS = ("unconditional", "none", "same_slot", "store_forward")
 TMS_AUX_WHEN = ("always", "no_station")
+OBSERVATIONS = ("paper", "lookahead")
 
 
 @dataclass
@@ -162,6 +163,7 @@ class EnvConfig:
     reward: str
     relay_credit: str
     tms_aux_when: str
+    observation: str
 
     def validate(self, path: str) -> None:
         require(self.batch_size > 0, f"{path}.batch_size", self.batch_size, "must be a positive count")
@@ -183,6 +185,12 @@ class EnvConfig:
             f"{path}.relay_credit",
             self.relay_credit,
             f"must be one of {RELAY_CREDITS}",
+        )
+        require(
+            self.observation in OBSERVATIONS,
+            f"{path}.observation",
+            self.observation,
+            f"must be one of {OBSERVATIONS}",
         )
         require(
             self.tms_aux_when in TMS_AUX_WHEN,

@@ -34,7 +34,6 @@ from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 
-FEATURES = 4  # storage occupancy, energy, SGL rate, remaining survival
 GROUPS = ("cs", "ncs")
 COUNTERS = ("generated", "completed", "completed_common", "completed_burst", "expired", "dropped")
 SLOT_COUNTERS = ("slot_generated", "slot_completed", "slot_expired", "slot_dropped")
@@ -63,6 +62,8 @@ class CmsEnv(EnvBase):
         self.plan = plan.to(device)
         self.setup = setup
         self.structure = setup.env.action_structure
+        lookahead = setup.env.observation == "lookahead"
+        self.features = structures.LOOKAHEAD_FEATURES if lookahead else structures.PAPER_FEATURES
         self.antennas = antennas_per_station
         domains = list(domains)
         if len(domains) != len(plan.domains):
@@ -145,10 +146,11 @@ class CmsEnv(EnvBase):
         k = self.plan.n_domains
         obs, act, rew, done = {}, {}, {}, {}
         sizes = self._action_sizes()
+        f = len(self.features)
         for g in GROUPS:
             n = len(self.group_index[g])
             entries = {
-                "observation": Bounded(0.0, 2.0, (n, FEATURES, self._entities(g)), dtype=torch.float32),
+                "observation": Bounded(0.0, 2.0, (n, f, self._entities(g)), dtype=torch.float32),
                 "action_mask": Binary(n=sizes[g], shape=(n, sizes[g]), dtype=torch.bool),
             }
             actions = {"action": Categorical(sizes[g], shape=(n,), dtype=torch.long)}
@@ -157,7 +159,7 @@ class CmsEnv(EnvBase):
                 rewards["deferred_credit"] = Unbounded((n, self.credit_lags), dtype=torch.float32)
             if g == "cs" and self.structure == "hierarchical":
                 entries["tms_observation"] = Bounded(
-                    0.0, 2.0, (n, FEATURES, self._tms_entities()), dtype=torch.float32
+                    0.0, 2.0, (n, f, self._tms_entities()), dtype=torch.float32
                 )
                 entries["tms_action_mask"] = Binary(
                     n=self.n_aux + 2, shape=(n, self.n_aux + 2), dtype=torch.bool
@@ -473,11 +475,12 @@ class CmsEnv(EnvBase):
     # ----------------------------------------------------------------- observations
     def _feature_table(self) -> torch.Tensor:
         """Per-satellite (B~, E~, Ce~, Rs~), normalised and clipped to [0, 2] (docs/model.md), feature-major
-        [B, 4, N + 1] with a zero column N for absent relays: every observation entry is one index_select of
-        it. Each feature is written in place into its row."""
+        [B, F, N + 1] with a zero column N for absent relays: every observation entry is one index_select of
+        it. Each feature is written in place into its row. Under ``env.observation=lookahead`` a fifth row
+        holds the slots to the next station contact in the plan, in units of the longest survival (as Rs~)."""
         state, tables = self._state, self.tables
         n = self.plan.n_sats
-        table = torch.zeros(self.batch_size[0], FEATURES, n + 1, device=self.device)
+        table = torch.zeros(self.batch_size[0], len(self.features), n + 1, device=self.device)
         t = state["t"].clamp(max=self.plan.n_slots - 1)
         count = state["stored_count"]
         torch.div(state["stored_gbit"].float(), tables.storage_max, out=table[:, 0, :n])
@@ -486,6 +489,8 @@ class CmsEnv(EnvBase):
         torch.div(mean_rate, tables.sgl_ref_rate_mbps, out=table[:, 2, :n])
         mean_remaining = (state["deadline_sum"] - state["t"][:, None] * count) / count.clamp_min(1)
         torch.div(mean_remaining, tables.max_survival, out=table[:, 3, :n])
+        if len(self.features) > 4:
+            torch.div(tables.slots_to_contact[t], tables.max_survival, out=table[:, 4, :n])
         return table.clamp_(0.0, 2.0)
 
     def _build_observation_tables(self) -> None:
@@ -497,7 +502,7 @@ class CmsEnv(EnvBase):
         entity = torch.cat(
             (torch.arange(n, device=relay.device)[:, None], torch.where(relay >= 0, relay, n)), 1
         )
-        feature = torch.arange(FEATURES, device=relay.device)[:, None] * (n + 1)
+        feature = torch.arange(len(self.features), device=relay.device)[:, None] * (n + 1)
         self._obs_index = {}
         for g in GROUPS:
             idx = self.group_index[g]
@@ -571,18 +576,19 @@ class CmsEnv(EnvBase):
         b_size = self.batch_size[0]
         table = self._feature_table().view(b_size, -1)  # [B, 4 x (N + 1)]
         t = self._state["t"].clamp(max=self.plan.n_slots - 1)
+        f = len(self.features)
         out = TensorDict({}, batch_size=[b_size], device=self.device)
         self._masks = {}
         for g in GROUPS:
             n_g = len(self.group_index[g])
-            obs = table.index_select(1, self._obs_index[(g, "observation")]).view(b_size, n_g, FEATURES, -1)
+            obs = table.index_select(1, self._obs_index[(g, "observation")]).view(b_size, n_g, f, -1)
             mask = self._at_slot(self._mask_table[(g, "action_mask")], t)
             group = {"observation": obs, "action_mask": mask}
             self._masks[(g, "action_mask")] = mask
             self.full_action_spec[g, "action"].update_mask(mask)
             if g == "cs" and self.structure == "hierarchical":
                 mean = obs.sum(-1, keepdim=True) / self._mean_count[None, :, :, None]
-                aux = table.index_select(1, self._obs_index[(g, "aux")]).view(b_size, n_g, FEATURES, -1)
+                aux = table.index_select(1, self._obs_index[(g, "aux")]).view(b_size, n_g, f, -1)
                 tms_mask = self._at_slot(self._mask_table[(g, "tms_action_mask")], t)
                 parts = (
                     (obs[..., :1], mean, aux) if self.setup.env.tms_state == "own_and_mean" else (mean, aux)
@@ -641,6 +647,7 @@ class CmsEnv(EnvBase):
                         (g, "tms_reward"),
                         None,
                         credit,
+                        len(self.features),
                     )
                 )
             active = (g, "bms_active") if (g == "cs" and self.structure == "hierarchical") else None
@@ -657,6 +664,7 @@ class CmsEnv(EnvBase):
                     (g, "reward"),
                     active,
                     credit,
+                    len(self.features),
                 )
             )
         return out

@@ -16,6 +16,10 @@ OWN_DOMAIN_CHOICES = (
     5  # flat choices 0..4 stay in the satellite's domain: downlink and its 4 ISLs; IDLs follow
 )
 BMS_ACTIONS = OWN_DOMAIN_CHOICES + 1  # and hold
+# each entity's features in an observation: the paper's B~, E~, Ce~ and Rs~ (docs/model.md); beyond the paper,
+# ``env.observation=lookahead`` adds the slots to the satellite's next station contact in the plan
+PAPER_FEATURES = ("storage", "energy", "sgl_rate", "remaining_survival")
+LOOKAHEAD_FEATURES = (*PAPER_FEATURES, "slots_to_contact")
 
 
 def with_hold(mask: torch.Tensor) -> torch.Tensor:
@@ -80,6 +84,7 @@ class Stage:
     active: tuple[str, str] | None  # a bool entry of ("next", ...) saying whether the action took effect
     # an entry of ("next", ...) [..., n, L]: relay credit paid to the decision of l = 1..L slots before
     credit: tuple[str, str] | None = None
+    n_features: int = len(PAPER_FEATURES)  # feature types per entity of its observation [..., n, F, E]
 
     @property
     def key(self) -> str:

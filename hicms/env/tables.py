@@ -28,6 +28,9 @@ class StaticTables:
     best_station: torch.Tensor  # [T, N] station of the highest elevation, -1 if none visible
     best_elevation: torch.Tensor  # [T, N]
     sgl_mean_rate_mbps: torch.Tensor  # [T, N] mean rate over visible stations (the paper's Ce~)
+    # [T, N] slots from t to the satellite's next slot with a station in view in the plan (0: in view at t);
+    # T where none follows (env.observation=lookahead)
+    slots_to_contact: torch.Tensor
     harvest_j: torch.Tensor  # [T, N] P_h * min(tau, sunlit seconds)
     storage_max: torch.Tensor  # [N] Gbit
     battery_max: torch.Tensor  # [N] J
@@ -94,6 +97,16 @@ def link_tables(
     return LinkTables(feasible, rate, best_station, best_elev.float(), mean_rate.float())
 
 
+def slots_to_next(visible: torch.Tensor) -> torch.Tensor:
+    """[T, N] long: for each slot t and column, the slots from t to the first slot t' >= t where ``visible``
+    [T, N] holds, or T where none does (a reversed running minimum of the visible slots' indices)."""
+    slots = visible.shape[0]
+    index = torch.arange(slots, device=visible.device)[:, None]
+    at = torch.where(visible, index, 2 * slots)
+    following = at.flip(0).cummin(0).values.flip(0)
+    return torch.where(following < 2 * slots, following - index, slots)
+
+
 def build_tables(
     plan: ContactPlan,
     setup: EnvSetup,
@@ -135,6 +148,7 @@ def build_tables(
         best_station=links.best_station,
         best_elevation=links.best_elevation,
         sgl_mean_rate_mbps=links.sgl_mean_rate_mbps,
+        slots_to_contact=slots_to_next(links.feasible[..., 0]),
         harvest_j=harvest.double(),
         storage_max=storage_max,
         battery_max=battery_max,
