@@ -196,6 +196,7 @@ def tiny_setup(
     burst: dict | None = None,
     relay_credit: str = "unconditional",
     tms_aux_when: str = "always",
+    observation: str = "paper",
     **resources: float,
 ) -> EnvSetup:
     """The project defaults (P_o 5 W, P_tx 20 W, P_sr 10 W, P_h 20 W, eta 0.75, ...) with edits."""
@@ -208,6 +209,7 @@ def tiny_setup(
         reward_scale_gbit=reward_scale_gbit,
         relay_credit=relay_credit,
         tms_aux_when=tms_aux_when,
+        observation=observation,
     )
     mode_cfg = dataclasses.replace(base.mode, burst=dataclasses.replace(base.mode.burst, **(burst or {})))
     return dataclasses.replace(
