@@ -489,7 +489,7 @@ class CmsEnv(EnvBase):
         torch.div(mean_rate, tables.sgl_ref_rate_mbps, out=table[:, 2, :n])
         mean_remaining = (state["deadline_sum"] - state["t"][:, None] * count) / count.clamp_min(1)
         torch.div(mean_remaining, tables.max_survival, out=table[:, 3, :n])
-        if len(self.features) > 4:
+        if self.features == structures.LOOKAHEAD_FEATURES:
             torch.div(tables.slots_to_contact[t], tables.max_survival, out=table[:, 4, :n])
         return table.clamp_(0.0, 2.0)
 
@@ -574,7 +574,7 @@ class CmsEnv(EnvBase):
 
     def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
         b_size = self.batch_size[0]
-        table = self._feature_table().view(b_size, -1)  # [B, 4 x (N + 1)]
+        table = self._feature_table().view(b_size, -1)  # [B, F x (N + 1)]
         t = self._state["t"].clamp(max=self.plan.n_slots - 1)
         f = len(self.features)
         out = TensorDict({}, batch_size=[b_size], device=self.device)
