@@ -30,6 +30,7 @@ from torchrl.envs import EnvBase
 from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, integer_key, plan_config
 from hicms.env import dynamics, structures
 from hicms.env.faults import EpisodeFaults, draw_faults, realize
+from hicms.env.observations import Observer
 from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
@@ -473,50 +474,16 @@ class CmsEnv(EnvBase):
         return action
 
     # ----------------------------------------------------------------- observations
-    def _feature_table(self) -> torch.Tensor:
-        """Per-satellite (B~, E~, Ce~, Rs~), normalised and clipped to [0, 2] (docs/model.md), feature-major
-        [B, F, N + 1] with a zero column N for absent relays: every observation entry is one index_select of
-        it. Each feature is written in place into its row. Under ``env.observation=lookahead`` a fifth row
-        holds the slots to the next station contact in the plan, in units of the longest survival (as Rs~)."""
-        state, tables = self._state, self.tables
-        n = self.plan.n_sats
-        table = torch.zeros(self.batch_size[0], len(self.features), n + 1, device=self.device)
-        t = state["t"].clamp(max=self.plan.n_slots - 1)
-        count = state["stored_count"]
-        torch.div(state["stored_gbit"].float(), tables.storage_max, out=table[:, 0, :n])
-        torch.div(state["battery_j"], tables.battery_min + tables.nominal_j, out=table[:, 1, :n])
-        mean_rate = self._at_slot(self.links.sgl_mean_rate_mbps, t)
-        torch.div(mean_rate, tables.sgl_ref_rate_mbps, out=table[:, 2, :n])
-        mean_remaining = (state["deadline_sum"] - state["t"][:, None] * count) / count.clamp_min(1)
-        torch.div(mean_remaining, tables.max_survival, out=table[:, 3, :n])
-        if self.features == structures.LOOKAHEAD_FEATURES:
-            torch.div(tables.slots_to_contact[t], tables.max_survival, out=table[:, 4, :n])
-        return table.clamp_(0.0, 2.0)
-
     def _build_observation_tables(self) -> None:
-        """Everything in an observation that depends only on the slot or the topology, computed once: the
-        masks of every group per slot, and for every observation entry a flat index into the [B, 4 x (N + 1)]
-        satellite features, so that each observation is a single index_select in its final layout."""
-        n = self.plan.n_sats
-        relay = self.plan.topology.relay_sat
-        entity = torch.cat(
-            (torch.arange(n, device=relay.device)[:, None], torch.where(relay >= 0, relay, n)), 1
+        """What an observation reads that depends only on the slot or the topology, computed once: the
+        joint states' index tables (``Observer``) and every group's masks per slot."""
+        self.observer = Observer(
+            self.plan.topology.relay_sat,
+            self.group_index,
+            self.structure,
+            self.features,
+            self.setup.env.tms_state,
         )
-        feature = torch.arange(len(self.features), device=relay.device)[:, None] * (n + 1)
-        self._obs_index = {}
-        for g in GROUPS:
-            idx = self.group_index[g]
-            if g == "cs" and self.structure == "flat":
-                ent = entity[idx]
-            else:
-                ent = entity[idx, : structures.OWN_DOMAIN_CHOICES]
-            self._obs_index[(g, "observation")] = (feature[None] + ent[:, None, :]).flatten()  # [n, 4, E]
-            if g == "cs" and self.structure == "hierarchical":
-                # the TMS sees its own domain as the mean over the CS and its present ISL relays, then its IDLs
-                aux = entity[idx, None, structures.OWN_DOMAIN_CHOICES :]
-                self._obs_index[(g, "aux")] = (feature[None] + aux).flatten()
-                isls = relay[idx, : structures.OWN_DOMAIN_CHOICES - 1]
-                self._mean_count = 1.0 + (isls >= 0).sum(1).float()[:, None]  # [n, 1]
         self._mask_table = self._masks_of(self.tables.feasible)
 
     def _masks_of(self, feasible: torch.Tensor) -> dict[tuple[str, str], torch.Tensor]:
@@ -574,26 +541,20 @@ class CmsEnv(EnvBase):
 
     def _observe(self, bms_active: torch.Tensor | None) -> TensorDict:
         b_size = self.batch_size[0]
-        table = self._feature_table().view(b_size, -1)  # [B, F x (N + 1)]
         t = self._state["t"].clamp(max=self.plan.n_slots - 1)
-        f = len(self.features)
+        rate = self._at_slot(self.links.sgl_mean_rate_mbps, t)
+        states = self.observer.joint_states(self.observer.feature_table(self._state, self.tables, rate))
         out = TensorDict({}, batch_size=[b_size], device=self.device)
         self._masks = {}
         for g in GROUPS:
             n_g = len(self.group_index[g])
-            obs = table.index_select(1, self._obs_index[(g, "observation")]).view(b_size, n_g, f, -1)
             mask = self._at_slot(self._mask_table[(g, "action_mask")], t)
-            group = {"observation": obs, "action_mask": mask}
+            group = {"observation": states[g]["observation"], "action_mask": mask}
             self._masks[(g, "action_mask")] = mask
             self.full_action_spec[g, "action"].update_mask(mask)
             if g == "cs" and self.structure == "hierarchical":
-                mean = obs.sum(-1, keepdim=True) / self._mean_count[None, :, :, None]
-                aux = table.index_select(1, self._obs_index[(g, "aux")]).view(b_size, n_g, f, -1)
                 tms_mask = self._at_slot(self._mask_table[(g, "tms_action_mask")], t)
-                parts = (
-                    (obs[..., :1], mean, aux) if self.setup.env.tms_state == "own_and_mean" else (mean, aux)
-                )
-                group["tms_observation"] = torch.cat(parts, -1)
+                group["tms_observation"] = states[g]["tms_observation"]
                 group["tms_action_mask"] = tms_mask
                 self._masks[(g, "tms_action_mask")] = tms_mask
                 self.full_action_spec[g, "tms_action"].update_mask(tms_mask)
