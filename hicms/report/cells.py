@@ -153,15 +153,20 @@ def _cell(name: str, point: frozenset[str], jobs: list[Job], seeds_of_sweep: dic
 
 def _label_series(cells: list[Cell]) -> None:
     """Cells of one algorithm at one x and panel that differ in other overrides (a budget, say) are kept
-    apart as separate series, labelled by the overrides that set them apart."""
+    apart as separate series, labelled by the overrides that set them apart. The label of a series is the
+    same at every x and panel: a cell alone at its x and panel is labelled by the distinguishing overrides it
+    has ("default" where none), so that it joins its series."""
     groups: dict[tuple, list[Cell]] = defaultdict(list)
     for cell in cells:
         groups[(cell.algorithm, hashable(cell.x), hashable(cell.panel))].append(cell)
-    for group in groups.values():
+    distinguishing: dict[Any, frozenset[str]] = defaultdict(frozenset)
+    for (algorithm, _, _), group in groups.items():
         if len(group) > 1:
             shared = frozenset.intersection(*(c.point for c in group))
-            for cell in group:
-                cell.extras = " ".join(sorted(cell.point - shared)) or "default"
+            distinguishing[algorithm] |= frozenset.union(*(c.point for c in group)) - shared
+    for cell in cells:
+        if distinguishing.get(cell.algorithm):
+            cell.extras = " ".join(sorted(cell.point & distinguishing[cell.algorithm])) or "default"
 
 
 def hashable(value: Any) -> Any:

@@ -1,0 +1,9 @@
+- scenario=k3
+- mode=common
+- faults.intensity=0
+- algorithm=hicms
+- seed=0
+- +experiment=faults
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs

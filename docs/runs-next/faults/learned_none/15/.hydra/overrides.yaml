@@ -1,0 +1,9 @@
+- scenario=k3
+- mode=burst
+- faults.intensity=0
+- algorithm=idms
+- seed=0
+- +experiment=faults
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs
