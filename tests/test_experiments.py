@@ -939,15 +939,20 @@ def test_a_job_that_took_its_result_from_the_archive_leaves_the_archived_origina
 
 def test_a_series_keeps_its_label_where_it_is_alone_at_an_x(tmp_path):
     """HICMS under a variant at one x only: at that x the two HICMS series are told apart by the variant, and
-    at the other x the plain runs are the same "default" series, not a third one."""
+    at the other x the plain runs are the same "default" series, not a third one; IDMS, one series with jobs
+    still to start, stays unlabelled."""
     runs = tmp_path / "runs"
     for seed in range(2):
         for x in (20, 60):
             fake_job(runs / f"h{x}_{seed}", "sgl_rate", "hicms", seed, x, [10 + seed])
         fake_job(runs / f"v{seed}", "sgl_rate", "hicms", seed, 60, [12], extra=("+variant=lookahead",))
+        fake_job(runs / f"i{seed}", "sgl_rate", "idms", seed, 20, [9])
+    # jobs not started yet have no x: that they differ (in their x) sets no series apart
+    for x in (60, 100):
+        fake_job(runs / f"idle{x}", "sgl_rate", "idms", 0, x, [], status=None)
     make_report(runs, tmp_path / "report")
     series = {r["series"] for r in read_csv(tmp_path / "report" / "sgl_rate.csv")}
-    assert series == {"hicms [default]", "hicms [+variant=lookahead]"}
+    assert series == {"hicms [default]", "hicms [+variant=lookahead]", "idms"}
 
 
 def test_failed_and_missing_runs_are_named_and_not_averaged(tmp_path):

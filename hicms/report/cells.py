@@ -160,8 +160,8 @@ def _label_series(cells: list[Cell]) -> None:
     for cell in cells:
         groups[(cell.algorithm, hashable(cell.x), hashable(cell.panel))].append(cell)
     distinguishing: dict[Any, frozenset[str]] = defaultdict(frozenset)
-    for (algorithm, _, _), group in groups.items():
-        if len(group) > 1:
+    for (algorithm, x, _), group in groups.items():
+        if len(group) > 1 and x is not None:  # jobs not started have no x yet: they set nothing apart
             shared = frozenset.intersection(*(c.point for c in group))
             distinguishing[algorithm] |= frozenset.union(*(c.point for c in group)) - shared
     for cell in cells:
