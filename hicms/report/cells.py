@@ -160,10 +160,11 @@ def _label_series(cells: list[Cell]) -> None:
     for cell in cells:
         groups[(cell.algorithm, hashable(cell.x), hashable(cell.panel))].append(cell)
     distinguishing: dict[Any, frozenset[str]] = defaultdict(frozenset)
-    for (algorithm, x, _), group in groups.items():
-        if len(group) > 1 and x is not None:  # jobs not started have no x yet: they set nothing apart
-            shared = frozenset.intersection(*(c.point for c in group))
-            distinguishing[algorithm] |= frozenset.union(*(c.point for c in group)) - shared
+    for (algorithm, _, _), group in groups.items():
+        finished = [c for c in group if c.runs]  # cells without a result (jobs not started) set nothing apart
+        if len(finished) > 1:
+            shared = frozenset.intersection(*(c.point for c in finished))
+            distinguishing[algorithm] |= frozenset.union(*(c.point for c in finished)) - shared
     for cell in cells:
         if distinguishing.get(cell.algorithm):
             cell.extras = " ".join(sorted(cell.point & distinguishing[cell.algorithm])) or "default"
