@@ -36,8 +36,9 @@ def archive_runs(runs_dir: str | Path, dest: str | Path) -> int:
     """Copy what a report needs from every sweep under ``runs_dir`` into ``dest``, in the same layout
     (linked sweeps become folders): each sweep's multirun.yaml and each job's result.json (or a bound run's
     bound.json) and .hydra overrides and config, a few hundred kB per sweep, small enough to commit. The
-    report of the archive is the report of the runs, and a job of the same configuration run with ``train.reuse_from=DEST`` takes
-    its result (``hicms.experiment.run_point``). Returns the number of files copied.
+    report of the archive is the report of the runs, and a job of the same configuration run with
+    ``train.reuse_from=DEST`` takes its result (``hicms.experiment.run_point``). Returns the number of files
+    copied.
 
     A file already in ``dest`` is replaced only by one of the same job or sweep (``_archived_as``), as when
     a sweep is archived again once more of its jobs finished. Sweeps of another machine laid out alike (job
