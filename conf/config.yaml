@@ -190,6 +190,10 @@ bound:
   rel_gap: 0.0
   # paths only: Wentges smoothing of the duals routes are priced at, alpha in [0, 1) (0 = the master's own)
   smoothing: 0.0
+  # paths only: a Lagrangian warm start after the first round, at most this many subgradient steps on the
+  # links' prices (each a pricing, about a second at K = 3); its certificates are bounds and its routes join
+  # the master. It pays where downlink capacity alone binds (docs/bound.md, "Limits"); 0 = off
+  link_price_steps: 0
   # paths only: at most this many rounds of column generation (the bound stays certified if it stops early)
   max_rounds: 200
   # wall-clock limit of the solver in seconds

@@ -25,8 +25,6 @@ IDENTITY_DEFAULTS = {
     "algorithm.advantage": "td0",
     "algorithm.gae_lambda": 0.95,
     "algorithm.normalize_advantage": False,
-    "bound.rel_gap": 0.0,
-    "bound.smoothing": 0.0,
 }
 
 

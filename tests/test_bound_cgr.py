@@ -196,6 +196,43 @@ def test_a_relative_gap_stops_early_with_a_certified_bound(small_plan):
     assert exact - 1e-6 <= early["bound_completed"] <= early["objective"] / (1 - 0.05) + 1e-6
 
 
+def test_link_prices_certify_where_downlinks_are_scarce():
+    """Where downlinks are scarce (5 Mbps, storage ample) the first master's duals leave most missions a route
+    around its priced links; the links' own prices bring the certificate far below the count of missions
+    with a route, every step's certificate is a bound, and column generation ends at the same optimum in
+    fewer rounds. Where links do not bind the warm start gives up within ``ABANDON_AFTER`` steps."""
+    from hicms.bound.paths import ABANDON_AFTER
+
+    scarce = [
+        *SMALL,
+        "time.n_slots=12",
+        "sgl.fixed_rate_mbps=5",
+        "resources.ncs_storage_gbit=100",
+        "resources.cs_storage_gbit=100",
+        "scenario.domains.D1.missions.common_total=200",
+        "scenario.domains.D2.missions.common_total=100",
+    ]
+    cfg = compose(scarce)
+    env = env_from_config(cfg, plan=build_contact_plan(plan_config(cfg)), batch_size=1, seed=0)
+    env.reset(seed=0)
+    exact = episode_bound(env, ARCS)["objective"]
+    cold = episode_bound(env, replace(LP, link_price_steps=0))
+    warm = episode_bound(env, replace(LP, link_price_steps=100))
+    steps = warm["link_price_steps"]
+    assert len(steps) == 100 and min(steps) >= exact - 1e-6
+    # at y = 0 nothing is priced: the certificate counts every mission with a route
+    assert warm["generated"] >= steps[0] > 2.5 * exact > min(steps)
+    for result in (cold, warm):
+        assert result["status"].startswith("Optimal, converged")
+        assert exact - 1e-6 <= result["bound_completed"] <= result["objective"] + LP.gap + 1e-6
+    assert len(warm["rounds"]) < len(cold["rounds"])
+
+    env = env_from_config(compose([*SMALL, "mode=burst"]), plan=None, batch_size=1, seed=1)
+    env.reset(seed=1)
+    loose = episode_bound(env, replace(LP, link_price_steps=100))
+    assert len(loose["link_price_steps"]) <= ABANDON_AFTER
+
+
 def test_a_route_s_value_is_the_one_its_pricing_found(small_plan):
     """``_route_values`` prices traced routes column by column; at the pricing's own duals it must give the
     pricing program's values (the smoothed rounds rely on it to judge a route at the master's duals)."""

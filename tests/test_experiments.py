@@ -459,15 +459,20 @@ def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_pat
     assert "| ablation_k3 | 39 | 0 | 39 |" in table
 
 
-def test_the_bounds_options_at_their_old_behaviour_keep_archived_identities():
+def test_the_bounds_options_are_no_part_of_a_jobs_identity():
+    """No training or evaluation reads ``bound:``: a job under other bound options (or a configuration from
+    before an option existed) is the same job."""
     cfg = compose(["+experiment=scalability", "algorithm=cgr"])
     older = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
-    for key in ("rel_gap", "smoothing"):
+    for key in ("rel_gap", "smoothing", "link_price_steps"):
         del older.bound[key]
     assert job_identity(cfg) == job_identity(older)
-    assert job_identity(cfg) != job_identity(
-        compose(["+experiment=scalability", "algorithm=cgr", "bound.rel_gap=0.01"])
+    assert job_identity(cfg) == job_identity(
+        compose(
+            ["+experiment=scalability", "algorithm=cgr", "bound.rel_gap=0.01", "bound.link_price_steps=0"]
+        )
     )
+    assert job_identity(cfg) != job_identity(compose(["+experiment=scalability", "algorithm=cgr", "seed=1"]))
 
 
 def test_an_archived_result_is_found_under_todays_identity_of_its_config(tmp_path, monkeypatch):

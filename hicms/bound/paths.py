@@ -16,6 +16,7 @@ from hicms.bound.program import (
     INF,
     BoundConfig,
     Coupling,
+    Program,
     ProgramBuilder,
     Result,
     Sources,
@@ -95,17 +96,15 @@ def _price_routes(
     return values, choice
 
 
-def trace_routes(
-    tables: StaticTables, sources: Sources, picked: np.ndarray, choice: torch.Tensor
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The steps (route index, t, n, choice) of the best routes of the picked sources."""
+def trace_routes(tables: StaticTables, sources: Sources, picked: np.ndarray, choice: torch.Tensor) -> Routes:
+    """The best routes of the picked sources under ``choice``, as steps."""
     target = as_numpy(tables.choice_target)
     best = as_numpy(choice)
     group = sources.group[picked]
     t = sources.g_created[group].copy()
     n = sources.origin[picked].copy()
     route = np.arange(picked.shape[0])
-    steps = []
+    steps = [(np.zeros(0, dtype=np.int64),) * 4]
     live = np.ones(route.shape[0], dtype=bool)
     while live.any():
         c = best[group[live], t[live], n[live]].astype(np.int64)
@@ -117,7 +116,160 @@ def trace_routes(
         )
         t[idx] += 1
         live[idx[~moved]] = False
-    return tuple(np.concatenate([s[i] for s in steps]) for i in range(4))
+    route, t, n, c = (np.concatenate([s[i] for s in steps]) for i in range(4))
+    return Routes(np.asarray(picked, dtype=np.int64), route, t, n, c)
+
+
+@dataclass
+class Routes:
+    """Routes as steps: route r carries missions of source ``owner[r]``; step k moves route ``route[k]`` from
+    (t[k], n[k]) by choice c[k] (0 downlink, 1..L relay, L + 1 wait)."""
+
+    owner: np.ndarray
+    route: np.ndarray
+    t: np.ndarray
+    n: np.ndarray
+    c: np.ndarray
+
+    @property
+    def n_routes(self) -> int:
+        return self.owner.shape[0]
+
+    @staticmethod
+    def none() -> Routes:
+        empty = np.zeros(0, dtype=np.int64)
+        return Routes(empty, empty, empty, empty, empty)
+
+    @staticmethod
+    def joined(parts: list[Routes]) -> Routes:
+        offsets = np.cumsum([0] + [p.n_routes for p in parts[:-1]])
+        return Routes(
+            np.concatenate([p.owner for p in parts]),
+            np.concatenate([p.route + o for p, o in zip(parts, offsets, strict=True)]),
+            *(np.concatenate([getattr(p, k) for p in parts]) for k in ("t", "n", "c")),
+        )
+
+    def new_ones(self, known: set[bytes]) -> Routes:
+        """The routes not in ``known`` and not repeated, which ``known`` then holds: a route is its source and
+        its sequence of choices (its start is the source's)."""
+        if self.n_routes == 0:
+            return self
+        order = np.lexsort((self.t, self.route))
+        route, c = self.route[order], self.c[order].astype(np.int8)
+        cuts = np.searchsorted(route, np.arange(1, self.n_routes))
+        keep = []
+        for r, choices in enumerate(np.split(c, cuts)):
+            key = int(self.owner[r]).to_bytes(8, "little") + choices.tobytes()
+            if key not in known:
+                known.add(key)
+                keep.append(r)
+        return self.subset(np.asarray(keep, dtype=np.int64))
+
+    def subset(self, chosen: np.ndarray) -> Routes:
+        renumber = np.full(self.n_routes, -1, dtype=np.int64)
+        renumber[chosen] = np.arange(chosen.shape[0])
+        step = renumber[self.route] >= 0
+        return Routes(
+            self.owner[chosen],
+            renumber[self.route][step],
+            self.t[step],
+            self.n[step],
+            self.c[step],
+        )
+
+
+@dataclass
+class Pricing:
+    """The Lagrangian certificate of the path form at coupling duals y (docs/bound.md): the rows priced by y,
+    the energy columns' best reduced profit and every source's best route, found by the pricing program."""
+
+    tables: StaticTables
+    sources: Sources
+    cp: Coupling
+    energy: Program  # the supply and coupling rows with the energy columns only
+    lo: np.ndarray  # the coupling rows' bounds
+    hi: np.ndarray
+
+    def duals(self, y: np.ndarray) -> np.ndarray:
+        """Coupling duals padded with zeros for the supply rows, the layout of the program's rows."""
+        return np.concatenate((np.zeros(self.sources.n_sources), y))
+
+    def certificate(self, y: np.ndarray) -> tuple[float, np.ndarray, torch.Tensor]:
+        """The bound at y (any valid y gives one), each source's best route value and the best choices."""
+        y_all = self.duals(y)
+        values, choice = price_routes(self.tables, self.sources, step_costs(self.cp, self.tables, y_all))
+        v = values.numpy()
+        reduced_energy = -(self.energy.matrix.T @ y_all)
+        cert = (
+            row_term(y, self.lo, self.hi)
+            + col_term(reduced_energy, self.energy.col_lo, self.energy.col_hi)
+            + float((self.sources.count * np.maximum(v, 0.0)).sum())
+        )
+        return cert, v, choice
+
+
+def link_prices(
+    pricing: Pricing, bound: float, target: float, steps: int, deadline: float, log: bool
+) -> tuple[np.ndarray, float, Routes, list[float]]:
+    """A Lagrangian warm start: projected subgradient steps on eq. Link's prices, every other row's at 0.
+
+    Where links are scarce (SGLs at low rates) the first master prices only the links its shortest routes
+    use, so its certificate counts nearly every mission that can route around them, and column generation
+    heads in slowly. The certificate is a convex function of y whose minimum is the relaxation's optimum, and
+    one step costs a pricing (about a second at K = 3): from y = 0 each step moves the links' prices against
+    the subgradient 1 - (share of the slot the best routes use), clipped at 0, by Polyak's rule with
+    ``target`` (the master's objective, a lower bound on the optimum), halving the step after 5 steps without
+    a better certificate. Steps stop at ``steps``, at ``deadline`` (perf_counter), or after
+    ``ABANDON_AFTER`` steps without a certificate below ``bound``: then links are not what binds (under
+    heavy faults storage and energy do) and the master's own duals do better. Returns the duals of the least
+    certificate, that certificate, the best routes of the last fifth of the steps (the master's next
+    columns) and every step's certificate.
+    """
+    tables, sources = pricing.tables, pricing.sources
+    t_slots, n_sats = tables.feasible.shape[:2]
+    first = pricing.cp.link - sources.n_sources
+    link = slice(first, first + t_slots * n_sats)
+    link_gbit = as_numpy(tables.rate_mbps) * tables.slot_s / 1e3
+    wait = tables.n_relays + 1
+    y = np.zeros(pricing.lo.shape[0])
+    best_y, best, scale, stale = y.copy(), math.inf, 1.0, 0
+    kept: list[Routes] = []
+    history = []
+    for step in range(steps):
+        cert, v, choice = pricing.certificate(y)
+        history.append(cert)
+        if cert < best - 1e-9:
+            best_y, best, stale = y.copy(), cert, 0
+        else:
+            stale += 1
+            if stale == 5:
+                scale, stale = scale / 2, 0
+        if step + 1 == ABANDON_AFTER and best >= bound:
+            return best_y, best, Routes.none(), history
+        positive = np.nonzero(v > 0)[0]
+        routes = trace_routes(tables, sources, positive, choice)
+        sent = routes.c != wait
+        gbit = (sources.count * sources.g_volume[sources.group])[positive][routes.route[sent]]
+        t, n = routes.t[sent], routes.n[sent]
+        used = np.bincount(
+            t * n_sats + n, weights=gbit / link_gbit[t, n, routes.c[sent]], minlength=t_slots * n_sats
+        )
+        grad = 1.0 - used
+        grad[(y[link] <= 0) & (grad > 0)] = 0.0  # the projection onto y >= 0
+        norm = float(grad @ grad)
+        if log and step % 25 == 0:
+            print(f"link prices, step {step}: certificate {cert:.3f}, least {best:.3f}")
+        last = norm == 0.0 or cert <= target or step == steps - 1 or time.perf_counter() > deadline
+        if last or step >= steps - max(1, steps // 5):
+            kept.append(routes)
+        if last:
+            break
+        y[link] = np.maximum(y[link] - scale * (cert - target) / norm * grad, 0.0)
+    return best_y, best, Routes.joined(kept), history
+
+
+# link prices give up after this many steps without a certificate below the bound so far
+ABANDON_AFTER = 25
 
 
 def solve_paths(
@@ -138,31 +290,20 @@ def solve_paths(
     h = highs_solver(cfg)
     h.setOptionValue("solver", "simplex")
     pass_program(h, energy)
-    route_source: list[np.ndarray] = []
+    lo, hi = energy.row_lo[sources.n_sources :], energy.row_hi[sources.n_sources :]
+    pricing = Pricing(tables, sources, cp, energy, lo, hi)
+    in_master: list[np.ndarray] = []
+    known: set[bytes] = set()
     # first routes: fewest slots, then fewest hops (a tiny price per step; the bound never uses it)
     eps = np.zeros(n_rows)
     eps[cp.start : cp.start + t_slots * n_sats] = 1e-6
     eps[cp.accept : cp.accept + t_slots * n_sats] = 1e-9
     values, choice = price_routes(tables, sources, step_costs(cp, tables, eps))
     picked = np.nonzero(values.numpy() > 0.5)[0]
+    routes = trace_routes(tables, sources, picked, choice)
     # the certificate at y = 0: every mission that has a route at all
     bound, objective, status = float(sources.count[picked].sum()), 0.0, "not solved"
     history = []
-    lo, hi = energy.row_lo[sources.n_sources :], energy.row_hi[sources.n_sources :]
-
-    def certificate_at(y: np.ndarray) -> tuple[float, np.ndarray, torch.Tensor]:
-        """The Lagrangian bound at coupling duals y (any valid y gives one), with the routes priced at y."""
-        y_all = np.concatenate((np.zeros(sources.n_sources), y))
-        values, choice = price_routes(tables, sources, step_costs(cp, tables, y_all))
-        v = values.numpy()
-        reduced_energy = -(energy.matrix.T @ y_all)
-        cert = (
-            row_term(y, lo, hi)
-            + col_term(reduced_energy, energy.col_lo, energy.col_hi)
-            + float((sources.count * np.maximum(v, 0.0)).sum())
-        )
-        return cert, v, choice
-
     # Wentges smoothing (bound.smoothing = alpha): routes are priced at alpha * centre + (1 - alpha) * the
     # master's duals, the centre being the duals of the least certificate so far; the master's duals
     # oscillate where resources are scarce, the centre does not. A route priced there enters when its reduced
@@ -176,12 +317,14 @@ def solve_paths(
 
     centre: np.ndarray | None = None
     centre_bound = math.inf
+    link_history: list[float] = []
     t0 = time.perf_counter()
     converged = False
     for round_ in range(cfg.max_rounds + 1):
-        if picked.size:
-            _add_routes(h, cp, tables, sources, supply, picked, choice)
-            route_source.append(picked)
+        routes = routes.new_ones(known)
+        if routes.n_routes:
+            _add_routes(h, cp, tables, sources, supply, routes)
+            in_master.append(routes.owner)
         h.run()
         # after new columns the last basis stays primal feasible: continue from it with the primal simplex
         h.setOptionValue("simplex_strategy", 4)
@@ -196,7 +339,7 @@ def solve_paths(
         y = y_master if centre is None or alpha == 0 else alpha * centre + (1 - alpha) * y_master
         for mispriced in range(MAX_MISPRICES + 1):
             at_master = y is y_master
-            certificate, v, choice = certificate_at(y)
+            certificate, v, choice = pricing.certificate(y)
             bound = min(bound, certificate)  # each certificate is a bound; so is the least of them
             if certificate < centre_bound:
                 centre, centre_bound = y, certificate
@@ -216,12 +359,21 @@ def solve_paths(
             if picked.size or at_master or bound - objective <= tolerance(bound):
                 break
             y = y_master if mispriced + 1 == MAX_MISPRICES else alpha * centre + (1 - alpha) * y_master
+        routes = trace_routes(tables, sources, picked, choice)
+        if round_ == 0 and cfg.link_price_steps and bound - objective > tolerance(bound):
+            y_links, certificate, found, link_history = link_prices(
+                pricing, bound, objective, cfg.link_price_steps, t0 + cfg.time_limit_s, cfg.log
+            )
+            bound = min(bound, certificate)
+            if certificate < centre_bound:
+                centre, centre_bound = y_links, certificate
+            routes = Routes.joined([routes, found])
         converged = bound - objective <= tolerance(bound) or (picked.size == 0 and at_master)
         if converged or time.perf_counter() - t0 > cfg.time_limit_s:
             break
     solve_s = time.perf_counter() - t0
     flows = np.asarray(h.getSolution().col_value)[energy.matrix.shape[1] :]
-    owner = np.concatenate(route_source) if route_source else np.zeros(0, dtype=np.int64)
+    owner = np.concatenate(in_master) if in_master else np.zeros(0, dtype=np.int64)
     by_class = np.bincount(sources.g_cls[sources.group[owner]], weights=flows, minlength=len(classes))
     return Result(
         bound=bound,
@@ -233,6 +385,7 @@ def solve_paths(
             "n_sources": sources.n_sources,
             "n_routes": int(owner.shape[0]),
             "rounds": [list(r) for r in history],
+            "link_price_steps": link_history,
             "n_rows": n_rows,
         },
     )
@@ -253,11 +406,11 @@ def _route_values(
     """1 - the price at coupling duals ``y`` of the best route of each ``found`` source under ``choice``."""
     if found.size == 0:
         return np.zeros(0)
-    route, t, n, c = trace_routes(tables, sources, found, choice)
+    r = trace_routes(tables, sources, found, choice)
     volume = sources.g_volume[sources.group[found]]
-    step, rows, vals = step_entries(cp, tables, t, n, c, volume[route])
+    step, rows, vals = step_entries(cp, tables, r.t, r.n, r.c, volume[r.route])
     y_all = np.concatenate((np.zeros(sources.n_sources), y))
-    return 1.0 - np.bincount(route[step], weights=y_all[rows] * vals, minlength=found.shape[0])
+    return 1.0 - np.bincount(r.route[step], weights=y_all[rows] * vals, minlength=found.shape[0])
 
 
 def _add_routes(
@@ -266,23 +419,22 @@ def _add_routes(
     tables: StaticTables,
     sources: Sources,
     supply: int,
-    picked: np.ndarray,
-    choice: torch.Tensor,
+    routes: Routes,
 ) -> None:
-    """Add the best route of each picked source as a column, all in one addCols call."""
-    route, t, n, c = trace_routes(tables, sources, picked, choice)
-    volume = sources.g_volume[sources.group[picked]]
-    step, rows, vals = step_entries(cp, tables, t, n, c, volume[route])
-    cols = np.concatenate((np.arange(picked.shape[0]), route[step]))
-    rows = np.concatenate((supply + picked, rows))
-    vals = np.concatenate((np.ones(picked.shape[0]), vals))
-    m = sp.csc_matrix((vals, (rows, cols)), shape=(h.getNumRow(), picked.shape[0]))
+    """Add each route as a column (its source's supply row and its coupling rows), all in one addCols call."""
+    n_new = routes.n_routes
+    volume = sources.g_volume[sources.group[routes.owner]]
+    step, rows, vals = step_entries(cp, tables, routes.t, routes.n, routes.c, volume[routes.route])
+    cols = np.concatenate((np.arange(n_new), routes.route[step]))
+    rows = np.concatenate((supply + routes.owner, rows))
+    vals = np.concatenate((np.ones(n_new), vals))
+    m = sp.csc_matrix((vals, (rows, cols)), shape=(h.getNumRow(), n_new))
     m.sum_duplicates()
     h.addCols(
-        picked.shape[0],
-        np.ones(picked.shape[0]),
-        np.zeros(picked.shape[0]),
-        sources.count[picked],
+        n_new,
+        np.ones(n_new),
+        np.zeros(n_new),
+        sources.count[routes.owner],
         m.nnz,
         m.indptr[:-1].astype(np.int32),
         m.indices.astype(np.int32),

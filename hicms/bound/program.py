@@ -42,6 +42,7 @@ class BoundConfig:
     gap: float
     rel_gap: float
     smoothing: float
+    link_price_steps: int
     max_rounds: int
     time_limit_s: float
     mip_rel_gap: float
@@ -57,6 +58,12 @@ class BoundConfig:
         require(self.gap >= 0, f"{path}.gap", self.gap, "must be >= 0")
         require(0 <= self.rel_gap < 1, f"{path}.rel_gap", self.rel_gap, "must lie in [0, 1)")
         require(0 <= self.smoothing < 1, f"{path}.smoothing", self.smoothing, "must lie in [0, 1)")
+        require(
+            self.link_price_steps >= 0,
+            f"{path}.link_price_steps",
+            self.link_price_steps,
+            "must be a count >= 0 (0 = no warm start)",
+        )
         require(self.max_rounds > 0, f"{path}.max_rounds", self.max_rounds, "must be a positive count")
         require(self.time_limit_s > 0, f"{path}.time_limit_s", self.time_limit_s, "must be > 0")
         require(0 <= self.mip_rel_gap < 1, f"{path}.mip_rel_gap", self.mip_rel_gap, "must lie in [0, 1)")
@@ -259,7 +266,7 @@ class Coupling:
     start: int  # eq. Storage at the slot's start: held <= B_max
     accept: int  # the env's acceptance: held - downlinked + received <= B_max
     link: int  # eq. Link relaxed: sum over links of volume / capacity <= 1
-    spend: int  # transmit + receive energy - sigma = 0 (kJ)
+    spend: int  # transmit + receive energy - sigma <= 0 (kJ)
     head: int  # sigma <= headroom above E_min (or its concave envelope)
     dyn: int  # e[t + 1] <= e[t] - E_o - sigma + E_h (+ the clamp's lift); no row for the last slot
 
@@ -288,7 +295,10 @@ def add_coupling(b: ProgramBuilder, tables: StaticTables, initial_j: np.ndarray)
         start=b.add_rows(-INF, storage, tn),
         accept=b.add_rows(-INF, storage, tn),
         link=b.add_rows(-INF, 1.0, tn),
-        spend=b.add_rows(0.0, 0.0, tn),
+        # <= rather than =: sigma only tightens the rows it enters, so a larger sigma never helps (the same
+        # optimum) and the row's dual is >= 0; as an equality a slot no route uses (sigma = 0) could take any
+        # negative dual, which makes routes through it look profitable and the certificate loose
+        spend=b.add_rows(-INF, 0.0, tn),
         head=b.add_rows(-INF, head_hi.reshape(-1), tn),
         dyn=b.add_rows(-INF, dyn_hi.reshape(-1), tn - n_sats),
     )

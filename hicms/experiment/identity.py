@@ -15,7 +15,12 @@ from hicms.version import RESULTS_VERSION
 
 # configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, and
 # the experiment's own labels (its evaluation seed stride enters through the effective evaluation seed)
-NOT_IDENTITY = ("train.resume", "train.reuse_from", "train.out_dir", "train.progress", "logger", "experiment")
+# keys no training or evaluation reads: how a job resumes and logs, its experiment's bookkeeping and the upper
+# bound's solver options (``python -m hicms.bound`` alone reads them)
+NOT_IDENTITY = (
+    *("train.resume", "train.reuse_from", "train.out_dir", "train.progress"),
+    *("logger", "experiment", "bound"),
+)
 # keys that only one action structure reads: for the others they are left out, so that e.g. ICMS under the
 # TMS's no-station default has the identity of ICMS under any other TMS reading (the same result)
 STRUCTURE_KEYS = {"env.tms_aux_when": "hierarchical"}
