@@ -221,7 +221,7 @@ def link_prices(
     ``target`` (the master's objective, a lower bound on the optimum), halving the step after 5 steps without
     a better certificate. Steps stop at ``steps``, at ``deadline`` (perf_counter), or after
     ``ABANDON_AFTER`` steps without a certificate below ``bound``: then links are not what binds (under
-    heavy faults storage and energy do) and the master's own duals do better. Returns the duals of the least
+    heavy faults at K = 3 they are not) and the master's own duals do better. Returns the duals of the least
     certificate, that certificate, the best routes of the last fifth of the steps (the master's next
     columns) and every step's certificate.
     """

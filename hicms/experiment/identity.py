@@ -13,10 +13,9 @@ from hicms.config import file_digest, integer_key, without_unchanging
 from hicms.experiment.spec import ExperimentConfig
 from hicms.version import RESULTS_VERSION
 
-# configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, and
-# the experiment's own labels (its evaluation seed stride enters through the effective evaluation seed)
-# keys no training or evaluation reads: how a job resumes and logs, its experiment's bookkeeping and the upper
-# bound's solver options (``python -m hicms.bound`` alone reads them)
+# configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, the
+# experiment's own labels (its evaluation seed stride enters through the effective evaluation seed) and the
+# upper bound's solver options (``python -m hicms.bound`` alone reads them)
 NOT_IDENTITY = (
     *("train.resume", "train.reuse_from", "train.out_dir", "train.progress"),
     *("logger", "experiment", "bound"),
