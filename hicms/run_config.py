@@ -11,7 +11,7 @@ its result.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -103,11 +103,14 @@ class EvalConfig:
 
 @dataclass
 class LoggerConfig:
-    backend: str = "csv"
-    project: str | None = None
-    group: str | None = None
-    tags: list[str] = field(default_factory=list)
-    mode: str = "offline"
+    """The ``logger`` group's file (conf/logger/, which holds the values); project, group, tags and mode
+    are wandb's."""
+
+    backend: str
+    project: str | None
+    group: str | None
+    tags: list[str]
+    mode: str
 
     def validate(self, path: str) -> None:
         require(self.backend in LOGGERS, f"{path}.backend", self.backend, f"must be one of {LOGGERS}")

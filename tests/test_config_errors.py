@@ -133,12 +133,12 @@ def test_the_shipped_files_are_the_one_place_of_every_value():
         plan_config,
     )
     from hicms.physics.links import LinkBudget, SglChannel
-    from hicms.run_config import EvalConfig, ExportConfig, RootConfig, TrainConfig
+    from hicms.run_config import EvalConfig, ExportConfig, LoggerConfig, RootConfig, TrainConfig
 
     sections = (
         LinkBudget, SglChannel, TimeConfig, GeometryConfig, PlanConfig, PriorityConfig, MissionGenConfig,
         BurstConfig, ModeConfig, ResourceConfig, EnvConfig, OutageConfig, RainConfig, FaultConfig, EnvSetup,
-        A2CConfig, TrainConfig, EvalConfig, RootConfig, ExportConfig, BoundConfig,
+        A2CConfig, TrainConfig, EvalConfig, RootConfig, ExportConfig, BoundConfig, LoggerConfig,
     )  # fmt: skip
     for cls in sections:
         with_values = [f.name for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING]
