@@ -1,0 +1,7 @@
+- scenario=k3
+- mode=burst
+- faults=heavy
+- faults.intensity=0
+- seed=1000
+- bound.rel_gap=0.005
+- bound.log=true
