@@ -168,14 +168,9 @@ class Routes:
     def subset(self, chosen: np.ndarray) -> Routes:
         renumber = np.full(self.n_routes, -1, dtype=np.int64)
         renumber[chosen] = np.arange(chosen.shape[0])
-        step = renumber[self.route] >= 0
-        return Routes(
-            self.owner[chosen],
-            renumber[self.route][step],
-            self.t[step],
-            self.n[step],
-            self.c[step],
-        )
+        route = renumber[self.route]
+        step = route >= 0
+        return Routes(self.owner[chosen], route[step], self.t[step], self.n[step], self.c[step])
 
 
 @dataclass
