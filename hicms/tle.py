@@ -5,7 +5,7 @@
 prints the planes, the pattern and every satellite left out (with its reason), at this file's TLE epoch unless
 ``--epoch`` names another (a scenario of several TLE files starts at the latest of their epochs), and with
 ``--write`` writes a domain file: ``source: tle``, the file, the keys given here (planes, sats per plane,
-pattern; conf/domain/tle_template.yaml lists all), and the name, mission type and missions of the stock domain
+pattern; conf/domain_base/domain.yaml lists all and the values of those left out), and the name, mission type and missions of the stock domain
 ``--like``. The file
 is used by swapping it in: ``--config-dir myconf domain@scenario.domains.D1=iridium scenario.name=...``
 (docs/own_constellation.md).
@@ -27,8 +27,7 @@ from hicms.config import (
     CONF_DIR,
     DATA_DIR,
     ConfigError,
-    ConstellationConfig,
-    build,
+    base_constellation,
     check_epoch,
     resolve_data_path,
 )
@@ -74,8 +73,9 @@ def domain_text(tle_file: str, like: str, constellation: dict) -> str:
         "constellation": {"source": "tle", "tle_file": tle_file, **constellation},
         "missions": stock["missions"],
     }
-    head = f"# {stock['name']} flown from {tle_file} (written by {PROG}; the keys: conf/domain/tle_template.yaml)\n"
-    return head + OmegaConf.to_yaml(OmegaConf.create(body))
+    head = f"# {stock['name']} flown from {tle_file} (written by {PROG}; the keys: conf/domain_base/domain.yaml)\n"
+    defaults = "defaults:\n  - /domain_base/domain@_here_\n  - _self_\n\n"
+    return head + defaults + OmegaConf.to_yaml(OmegaConf.create(body))
 
 
 @functools.partial(report_errors, prog=PROG)
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     tles = read_tle_file(path)
     keys = {"planes": args.planes, "sats_per_plane": args.sats_per_plane, "pattern": args.pattern}
     given = {k: v for k, v in keys.items() if v is not None}
-    con = build(ConstellationConfig, {"source": "tle", "tle_file": args.tle_file, **given}, "constellation")
+    con = base_constellation(source="tle", tle_file=args.tle_file, **given)
     if args.epoch:
         check_epoch("--epoch", args.epoch)
     epoch = parse_epoch_utc(args.epoch) if args.epoch else tle_epoch({"file": tles})

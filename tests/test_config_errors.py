@@ -49,7 +49,7 @@ D1 = "scenario.domains.D1.constellation"
         (
             [
                 "ground.stations_file=null",
-                "+ground.stations=[{name:Nowhere,latitude_deg:95.0,longitude_deg:0.0}]",
+                "ground.stations=[{name:Nowhere,latitude_deg:95.0,longitude_deg:0.0,altitude_m:0.0,source:x}]",
             ],
             "ground.stations[0].latitude_deg=95.0: must lie in [-90, 90]",
         ),
@@ -110,18 +110,21 @@ def test_an_integer_setting_reads_a_whole_float_as_its_integer():
 
 def test_the_shipped_files_are_the_one_place_of_every_value():
     """The typed sections of the plan, the env, the physics and the run declare no values: conf/ holds each
-    one, so a value cannot differ between the code and what a run composes; a key missing from a
-    configuration is named, not filled in."""
+    one (a domain's optional keys in conf/domain_base/domain.yaml), so a value cannot differ between the code
+    and what a run composes; a key missing from a configuration is named, not filled in."""
     import dataclasses
 
     from hicms.algorithms.a2c import A2CConfig
     from hicms.bound.program import BoundConfig
     from hicms.config import (
         BurstConfig,
+        ConstellationConfig,
+        DomainConfig,
         EnvConfig,
         EnvSetup,
         FaultConfig,
         GeometryConfig,
+        GroundConfig,
         MissionGenConfig,
         ModeConfig,
         OutageConfig,
@@ -129,16 +132,22 @@ def test_the_shipped_files_are_the_one_place_of_every_value():
         PriorityConfig,
         RainConfig,
         ResourceConfig,
+        ScenarioConfig,
+        StationConfig,
         TimeConfig,
         plan_config,
     )
+    from hicms.experiment import ExperimentConfig
     from hicms.physics.links import LinkBudget, SglChannel
+    from hicms.physics.orbits import WalkerPattern
     from hicms.run_config import EvalConfig, ExportConfig, LoggerConfig, RootConfig, TrainConfig
 
     sections = (
         LinkBudget, SglChannel, TimeConfig, GeometryConfig, PlanConfig, PriorityConfig, MissionGenConfig,
         BurstConfig, ModeConfig, ResourceConfig, EnvConfig, OutageConfig, RainConfig, FaultConfig, EnvSetup,
         A2CConfig, TrainConfig, EvalConfig, RootConfig, ExportConfig, BoundConfig, LoggerConfig,
+        ScenarioConfig, DomainConfig, ConstellationConfig, WalkerPattern, GroundConfig, StationConfig,
+        ExperimentConfig,
     )  # fmt: skip
     for cls in sections:
         with_values = [f.name for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING]
@@ -149,6 +158,12 @@ def test_the_shipped_files_are_the_one_place_of_every_value():
     cfg = compose([])
     del cfg.time.n_slots
     with pytest.raises(ConfigError, match=r"^time\.n_slots: missing required key$"):
+        plan_config(cfg)
+    cfg = compose([])
+    del cfg.scenario.domains.D2.constellation.phasing
+    with pytest.raises(
+        ConfigError, match=r"^scenario\.domains\.D2\.constellation\.phasing: missing required key$"
+    ):
         plan_config(cfg)
     cfg = compose([])
     del cfg.env.relay_credit

@@ -268,11 +268,19 @@ def test_a_stations_file_with_crlf_and_spaces_after_commas_loads(tmp_path):
 
 
 def test_inline_stations_with_one_name_twice_are_refused():
-    stations = "[{name:A,latitude_deg:0.0,longitude_deg:0.0},{name:A,latitude_deg:1.0,longitude_deg:1.0}]"
+    station = "name:A,latitude_deg:{0},longitude_deg:{0},altitude_m:0.0,source:x"
+    stations = f"[{{{station.format(0.0)}}},{{{station.format(1.0)}}}]"
     with pytest.raises(
         ConfigError, match=re.escape("ground.stations[1].name='A': station names must be unique")
     ):
-        plan_config(compose(["ground.stations_file=null", f"+ground.stations={stations}"]))
+        plan_config(compose(["ground.stations_file=null", f"ground.stations={stations}"]))
+
+
+def test_an_inline_station_gives_every_key():
+    """An inline station's altitude is physics (it is no default 0): one left out is named."""
+    stations = "[{name:A,latitude_deg:0.0,longitude_deg:0.0,source:x}]"
+    with pytest.raises(ConfigError, match=re.escape("ground.stations[0].altitude_m: missing required key")):
+        plan_config(compose(["ground.stations_file=null", f"ground.stations={stations}"]))
 
 
 # ------------------------------------------------------------------------------------ finite plan values
@@ -369,7 +377,7 @@ def test_a_non_finite_link_rate_names_the_link(monkeypatch):
         ("sgl.noise_temperature_k=0", "sgl.noise_temperature_k=0.0: must be > 0"),
         ("sgl.frequency_hz=-8.2e9", "sgl.frequency_hz=-8200000000.0: must be > 0"),
         (
-            "+ground.stations=[{name:Low,latitude_deg:0.0,longitude_deg:0.0,altitude_m:-9000000}]",
+            "ground.stations=[{name:Low,latitude_deg:0.0,longitude_deg:0.0,altitude_m:-9000000,source:x}]",
             "ground.stations[0].altitude_m=-9000000.0: must lie in [-500, 9000]",
         ),
     ],

@@ -17,7 +17,7 @@ import pytest
 import torch
 from sgp4.api import Satrec
 
-from hicms.config import DATA_DIR, ConfigError, ConstellationConfig, compose, plan_config
+from hicms.config import DATA_DIR, ConfigError, ConstellationConfig, base_constellation, compose, plan_config
 from hicms.network.constellation import grid_findings, orbit_angles, organise_tles, thin_plane
 from hicms.network.contact_plan import build_contact_plan, tle_epoch
 from hicms.physics.orbits import WalkerPattern, propagate_elements, read_tle_file
@@ -30,7 +30,19 @@ OFF_SHELL = {115, 124, 161, 162, 169, 170, 174, 175, 176, 177, 178, 179, 181}
 
 
 def tle_domain(**keys) -> ConstellationConfig:
-    return ConstellationConfig(source="tle", tle_file="sample.tle", **keys)
+    return base_constellation(source="tle", tle_file="sample.tle", **keys)
+
+
+def circular_walker(*args, raan_spread_deg: float = 360.0, **keys) -> WalkerPattern:
+    """A circular Walker pattern with the first plane at RAAN 0."""
+    return WalkerPattern(
+        *args,
+        **keys,
+        raan_spread_deg=raan_spread_deg,
+        raan_offset_deg=0.0,
+        eccentricity=0.0,
+        arg_perigee_deg=0.0,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +56,7 @@ def test_the_iridium_sample_in_catalogue_order_makes_six_star_planes_of_eleven(i
     assert len(tles) == 80 and epoch.isoformat() == "2026-11-19T22:41:00+00:00"
     catalogue = [l1[2:7] for _, l1, _ in tles]
     assert catalogue == sorted(catalogue)  # the file is in catalogue order, not orbital order
-    grid = organise_tles(tles, epoch, "sample")
+    grid = organise_tles(tles, epoch, "sample", tle_domain())
     assert (grid.planes, grid.sats_per_plane, grid.pattern) == (6, 11, "star")
     assert {int(o.name.split()[1]) for o in grid.left_out if o.why.startswith("off the shell")} == OFF_SHELL
     spares = [o for o in grid.left_out if o.why.startswith("a spare")]
@@ -55,7 +67,7 @@ def test_the_iridium_sample_in_catalogue_order_makes_six_star_planes_of_eleven(i
     # the same file in any order gives the same +Grid
     shuffled = tles[:]
     random.Random(3).shuffle(shuffled)
-    assert organise_tles(shuffled, epoch, "shuffled").tles == grid.tles
+    assert organise_tles(shuffled, epoch, "shuffled", tle_domain()).tles == grid.tles
 
 
 def sgp4_angles(tles, epoch):
@@ -72,7 +84,7 @@ def sgp4_angles(tles, epoch):
 
 def test_each_plane_is_one_orbit_in_orbital_order_and_neighbouring_planes_pair_their_slots(iridium):
     tles, epoch = iridium
-    grid = organise_tles(tles, epoch, "sample")
+    grid = organise_tles(tles, epoch, "sample", tle_domain())
     _, raan, u = sgp4_angles(grid.tles, epoch)
     raan, u = raan.reshape(6, 11), u.reshape(6, 11)
     # one RAAN per plane (within 1 deg), planes counting up by about 31.6 deg from the seam
@@ -99,7 +111,7 @@ def test_a_spare_is_dropped_so_the_kept_satellites_are_the_most_evenly_spread():
 def test_the_gps_sample_is_a_delta_and_a_plane_count_that_merges_planes_is_refused():
     tles = read_tle_file(DATA_DIR / "tle" / "gps.tle")
     epoch = tle_epoch({"D4": tles})
-    grid = organise_tles(tles, epoch, "gps")
+    grid = organise_tles(tles, epoch, "gps", tle_domain())
     assert (grid.planes, grid.sats_per_plane, grid.pattern, grid.left_out) == (6, 4, "delta", [])
     with pytest.raises(ConfigError, match=r"^gps: planes=3 puts satellites up to .* not one orbital plane "):
         organise_tles(tles, epoch, "gps", tle_domain(planes=3, sats_per_plane=4))
@@ -120,7 +132,7 @@ def walker_findings(pattern: WalkerPattern, star: bool, order: np.ndarray | None
 
 
 def test_the_structure_checks_name_a_scrambled_plane_and_a_seam_that_contradicts_the_pattern():
-    delta = WalkerPattern(planes=6, sats_per_plane=8, phasing=1, altitude_km=1000.0, inclination_deg=55.0)
+    delta = circular_walker(planes=6, sats_per_plane=8, phasing=1, altitude_km=1000.0, inclination_deg=55.0)
     assert walker_findings(delta, star=False) == []
     # satellites of plane 2 in the order 0, 2, 4, 6, 1, 3, 5, 7: twice round the orbit
     order = np.arange(48)
@@ -141,7 +153,7 @@ def test_the_structure_checks_name_a_scrambled_plane_and_a_seam_that_contradicts
         not found.fatal
         and "pattern is star, but the seam between the last and the first plane" in found.problem
     )
-    star = WalkerPattern(6, 11, 2, 780.0, 86.4, raan_spread_deg=180.0)
+    star = circular_walker(6, 11, 2, 780.0, 86.4, raan_spread_deg=180.0)
     assert walker_findings(star, star=True) == []
     (found,) = walker_findings(star, star=False)
     assert (
@@ -151,7 +163,7 @@ def test_the_structure_checks_name_a_scrambled_plane_and_a_seam_that_contradicts
 
 
 def test_a_low_share_of_feasible_isls_is_warned_of():
-    delta = WalkerPattern(planes=3, sats_per_plane=4, phasing=0, altitude_km=1000.0, inclination_deg=55.0)
+    delta = circular_walker(planes=3, sats_per_plane=4, phasing=0, altitude_km=1000.0, inclination_deg=55.0)
     pos = propagate_elements(delta.elements(), torch.tensor([0.0, 1.0]), j2=False)
     kinds = torch.tensor([0, 0, 1, 1])
     feasible = torch.tensor([[True, False, False, False], [True, True, False, False]])
@@ -275,7 +287,7 @@ def edited(tles, index: int, catalogue: str, line1: dict | None = None, line2: d
 
 def test_a_satellite_between_planes_and_a_stale_tle_are_left_out_and_the_grid_stands(iridium):
     tles, epoch = iridium
-    base = organise_tles(tles, epoch, "sample")
+    base = organise_tles(tles, epoch, "sample", tle_domain())
     k = next(i for i, t in enumerate(tles) if t[0].startswith("IRIDIUM 106"))
     raan = float(tles[k][2][17:25])
     between = edited(tles, k, "99990", line2={18: f"{(raan + 15.0) % 360:8.4f}"})
@@ -298,9 +310,9 @@ def test_one_plane_is_refused_for_a_file_of_six_and_an_equatorial_walker_checks_
         ConfigError, match=r"^gps: planes=1 puts satellites up to .* \(the RAANs form 6 planes\)"
     ):
         organise_tles(tles, tle_epoch({"D4": tles}), "gps", tle_domain(planes=1))
-    ring = WalkerPattern(planes=1, sats_per_plane=12, phasing=0, altitude_km=35786.0, inclination_deg=0.0)
+    ring = circular_walker(planes=1, sats_per_plane=12, phasing=0, altitude_km=35786.0, inclination_deg=0.0)
     assert walker_findings(ring, star=False) == []
-    polar = WalkerPattern(planes=2, sats_per_plane=10, phasing=1, altitude_km=800.0, inclination_deg=90.0)
+    polar = circular_walker(planes=2, sats_per_plane=10, phasing=1, altitude_km=800.0, inclination_deg=90.0)
     assert walker_findings(polar, star=False) == []
 
 

@@ -24,11 +24,11 @@ import torch
 from tensordict import TensorDictBase
 
 from hicms.config import (
-    ConstellationConfig,
     DomainConfig,
     EnvSetup,
     MissionConfig,
     StationConfig,
+    base_constellation,
     compose,
     env_setup,
 )
@@ -147,10 +147,12 @@ def tiny_plan(
         DomainConfig(
             name=name,
             mission_type=d.mission_type,
-            constellation=ConstellationConfig(planes=1, sats_per_plane=count, altitude_km=700.0),
+            constellation=base_constellation(planes=1, sats_per_plane=count, altitude_km=700.0),
             missions=MissionConfig(
                 common_total=d.common_total, volume_gbit=d.volume_gbit, survival_slots=d.survival_slots
             ),
+            resembles="",
+            source_note="",
         )
         for name, d, count in (("D1", d1, 2), ("D2", d2, 1))
     ]
@@ -166,7 +168,7 @@ def tiny_plan(
         mission_domains=domains,
         domain_propagators=["kepler", "kepler"],
         sat_tle=[""] * N_SATS,
-        stations=[StationConfig(name="G0", latitude_deg=0.0, longitude_deg=0.0)],
+        stations=[StationConfig(name="G0", latitude_deg=0.0, longitude_deg=0.0, altitude_m=0.0, source="")],
         topology=tiny_topology(),
         sat_elements=torch.zeros(N_SATS, 6, dtype=torch.float64),
         sat_pos_eci_km=zeros3,

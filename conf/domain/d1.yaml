@@ -1,4 +1,8 @@
 # D1: communication domain resembling Iridium
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: D1
 # mission type: CM (communication), OM (observation) or NM (navigation)
 mission_type: CM

@@ -1,4 +1,8 @@
 # D2: observation domain on the TOPEX/Jason orbit
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: D2
 mission_type: OM
 resembles: "TOPEX/Poseidon-Jason orbit (1336 km, 66 deg); no real 48-satellite system flies it"

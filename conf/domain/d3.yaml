@@ -1,4 +1,8 @@
 # D3: navigation domain resembling GLONASS
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: D3
 mission_type: NM
 resembles: "GLONASS: Walker delta 64.8:24/3/1 at 19100 km"

@@ -1,4 +1,8 @@
 # D4: navigation domain resembling GPS
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: D4
 mission_type: NM
 resembles: "GPS: 6 planes of 4 at 20200 km, 55 deg"

@@ -1,4 +1,8 @@
 # D5: communication domain, a near-polar 60-satellite system
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: D5
 mission_type: CM
 resembles: "a near-polar 60-satellite LEO system (1070 km, 85 deg); no exact real match"

@@ -1,4 +1,8 @@
 # D6: observation domain resembling Globalstar
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: D6
 mission_type: OM
 resembles: "Globalstar: Walker delta 52:48/8/1 at 1414 km"

@@ -22,3 +22,5 @@ defaults:
 name: gen2
 description: "Starlink Gen2 (9 shells), Kuiper (3 shells), OneWeb Gen2 (3 shells): 39,596 satellites"
 auxiliary_pairs: null
+# slot 0: null = time.epoch_utc (a scenario flying TLE files: their epoch); or an ISO 8601 date-time
+epoch_utc: null

@@ -11,3 +11,5 @@ name: k5
 description: "5 domains (D1..D5)"
 # explicit [[A, B], ...] auxiliary pairs; null = all others for K <= 3, a ring in config order for K > 3
 auxiliary_pairs: null
+# slot 0: null = time.epoch_utc (a scenario flying TLE files: their epoch); or an ISO 8601 date-time
+epoch_utc: null

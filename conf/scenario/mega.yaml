@@ -14,3 +14,5 @@ defaults:
 name: mega
 description: "Starlink (4 shells), OneWeb, Iridium, GPS, Galileo, Globalstar: 5,046 satellites"
 auxiliary_pairs: null
+# slot 0: null = time.epoch_utc (a scenario flying TLE files: their epoch); or an ISO 8601 date-time
+epoch_utc: null

@@ -62,6 +62,7 @@ from hicms.config.plan import (
     SglConfig,
     StationConfig,
     TimeConfig,
+    base_constellation,
     check_epoch,
     plan_config,
 )
@@ -100,6 +101,7 @@ __all__ = [
     "TMS_AUX_WHEN",
     "TMS_STATES",
     "TimeConfig",
+    "base_constellation",
     "build",
     "check_epoch",
     "compose",

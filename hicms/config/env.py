@@ -266,14 +266,25 @@ def without_unchanging(node: dict[str, Any]) -> dict[str, Any]:
     checkpoint identities and the report's problems all compare configurations through it."""
     for key, legacy in IDENTITY_DEFAULTS.items():
         *parents, last = key.split(".")
-        sub: Any = node
-        for part in parents:
-            sub = sub.get(part) if isinstance(sub, dict) else None
-        if isinstance(sub, dict) and last in sub and sub[last] == legacy:
-            del sub[last]
+        for sub in _sections(node, parents):
+            if last in sub and sub[last] == legacy:
+                del sub[last]
     if not faults_active(node.get("faults")):
         node.pop("faults", None)
     return node
+
+
+def _sections(node: Any, path: list[str]) -> list[dict[str, Any]]:
+    """The mappings at ``path`` under ``node``, a ``*`` standing for every key of its mapping (each domain)."""
+    found = [node] if isinstance(node, dict) else []
+    for part in path:
+        found = [
+            child
+            for sub in found
+            for child in (sub.values() if part == "*" else [sub.get(part)])
+            if isinstance(child, dict)
+        ]
+    return found
 
 
 @dataclass

@@ -4,11 +4,15 @@ ground network, time, geometry and the link models."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
+from omegaconf import OmegaConf
+
 from hicms.config.base import (
+    CONF_DIR,
     EPOCH_YEARS,
     MAX_ALTITUDE_KM,
     MISSION_TYPES,
@@ -16,9 +20,16 @@ from hicms.config.base import (
     build,
     require,
     resolve_data_path,
+    shipped,
     to_container,
 )
 from hicms.physics.links import LinkBudget, SglChannel
+
+# a Walker pattern's settings: a TLE domain leaves them at conf/domain_base/domain.yaml's values
+WALKER_ONLY = (
+    *("altitude_km", "inclination_deg", "phasing"),
+    *("raan_spread_deg", "raan_offset_deg", "eccentricity", "arg_perigee_deg"),
+)
 
 
 @dataclass
@@ -26,29 +37,23 @@ class ConstellationConfig:
     """Orbits of one domain: a Walker pattern, or a TLE file that hicms organises into a +Grid
     (hicms.network.constellation: planes from RAAN, orbital order, spares and off-shell satellites left out)."""
 
-    # Walker: required; TLE: null = detected from the file
-    planes: int | None = None
-    sats_per_plane: int | None = None
-    altitude_km: float = 0.0
-    inclination_deg: float = 0.0
-    source: str = "walker"  # walker | tle
-    # delta | star (star: RAAN spread 180 deg and no ISLs across the seam); null = delta for a Walker pattern,
-    # detected from the planes' RAANs for a TLE file
-    pattern: str | None = None
-    phasing: int = 0
-    raan_spread_deg: float | None = None
-    raan_offset_deg: float = 0.0
-    eccentricity: float = 0.0
-    arg_perigee_deg: float = 0.0
-    tle_file: str | None = None
-    # a TLE domain's shell: the densest band of mean altitude this wide either side, and this close to its
-    # median inclination
-    shell_tolerance_km: float = 10.0
-    shell_tolerance_deg: float = 3.0
-    # a TLE this many days from the scenario epoch is warned of, past max_age_days left out (a file with none
-    # left is refused; sgp4 drifts by about a km a day in LEO)
-    stale_days: float = 14.0
-    max_age_days: float = 365.0
+    # the values a domain file leaves out: conf/domain_base/domain.yaml (which says what each key means)
+    planes: int | None
+    sats_per_plane: int | None
+    altitude_km: float
+    inclination_deg: float
+    source: str
+    pattern: str | None
+    phasing: int
+    raan_spread_deg: float | None
+    raan_offset_deg: float
+    eccentricity: float
+    arg_perigee_deg: float
+    tle_file: str | None
+    shell_tolerance_km: float
+    shell_tolerance_deg: float
+    stale_days: float
+    max_age_days: float
 
     @property
     def n_sats(self) -> int:
@@ -95,16 +100,7 @@ class ConstellationConfig:
                 self.stale_days,
                 f"must lie in (0, max_age_days={self.max_age_days}]",
             )
-            walker_only = {
-                "altitude_km": 0.0,
-                "inclination_deg": 0.0,
-                "phasing": 0,
-                "raan_spread_deg": None,
-                "raan_offset_deg": 0.0,
-                "eccentricity": 0.0,
-                "arg_perigee_deg": 0.0,
-            }
-            for key, unset in walker_only.items():
+            for key, unset in _walker_unset().items():
                 require(
                     getattr(self, key) == unset,
                     f"{path}.{key}",
@@ -158,6 +154,19 @@ class ConstellationConfig:
         return 180.0 if self.pattern == "star" else 360.0
 
 
+def base_constellation(**changes: Any) -> ConstellationConfig:
+    """A constellation at the values a domain file leaves out (conf/domain_base/domain.yaml) with
+    ``changes``, validated: what ``python -m hicms.tle`` organises a file under."""
+    return shipped(ConstellationConfig, "domain_base/domain.yaml", "constellation", **changes)
+
+
+@functools.cache
+def _walker_unset() -> dict[str, Any]:
+    """The Walker keys' values where a domain file leaves them out, which a TLE domain must keep."""
+    node = to_container(OmegaConf.load(CONF_DIR / "domain_base" / "domain.yaml"))["constellation"]
+    return {key: node[key] for key in WALKER_ONLY}
+
+
 @dataclass
 class MissionConfig:
     """A domain's common missions (paper's "Major simulation parameters")."""
@@ -178,8 +187,8 @@ class DomainConfig:
     mission_type: str
     constellation: ConstellationConfig
     missions: MissionConfig
-    resembles: str = ""
-    source_note: str = ""
+    resembles: str
+    source_note: str
 
     def validate(self, path: str) -> None:
         require(
@@ -195,11 +204,11 @@ class ScenarioConfig:
     name: str
     domains: dict[str, DomainConfig]
     # explicit auxiliary-domain pairs [[A, B], ...]; null = all others for K <= 3, a ring of two for K > 3
-    auxiliary_pairs: list[list[str]] | None = None
-    description: str = ""
+    auxiliary_pairs: list[list[str]] | None
+    description: str
     # slot 0 of this scenario: an ISO 8601 date-time, or "tle" for its TLEs' epoch (the latest element set,
     # floored to the minute); null = "tle" when a domain flies a TLE file, else time.epoch_utc
-    epoch_utc: str | None = None
+    epoch_utc: str | None
 
     @property
     def flies_tles(self) -> bool:
@@ -243,8 +252,9 @@ class StationConfig:
     name: str
     latitude_deg: float
     longitude_deg: float
-    altitude_m: float = 0.0
-    source: str = ""
+    altitude_m: float
+    # where the coordinates come from ("" where a stations file has no source column)
+    source: str
 
     def validate(self, path: str) -> None:
         def key(name: str) -> str:
@@ -276,10 +286,10 @@ class StationConfig:
 class GroundConfig:
     name: str
     # CSV (name, latitude_deg, longitude_deg, altitude_m, source), relative to hicms/data; or stations inline
-    stations_file: str | None = None
-    stations: list[StationConfig] = field(default_factory=list)
+    stations_file: str | None
+    stations: list[StationConfig]
     # antennas per station usable at once in one slot; null = unlimited (the paper sets none)
-    antennas_per_station: int | None = None
+    antennas_per_station: int | None
     # a stations file's columns: these, and optionally "source"
     STATION_COLUMNS: typing.ClassVar[tuple[str, ...]] = (
         "name",
@@ -361,7 +371,7 @@ class GroundConfig:
             given = [v for v in row.values() if v is not None]
             if extra or len(given) < len(header):
                 fail(line, f"row {i + 1} has {len(given) + len(extra)} fields, the header {len(header)}")
-            data = dict(row)
+            data = {"source": "", **row}  # the source column is optional
             for column in ("latitude_deg", "longitude_deg", "altitude_m"):
                 try:
                     if "_" in row[column]:  # float() reads "1_0" as 10

@@ -10,7 +10,6 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from hicms.config import file_digest, integer_key, without_unchanging
-from hicms.experiment.spec import ExperimentConfig
 from hicms.version import RESULTS_VERSION
 
 # configuration keys that cannot change a job's result: where it runs and logs, whether it resumes, the
@@ -69,9 +68,7 @@ def tle_digests(cfg: Any) -> dict[str, str | None]:
 def effective_eval_seed(cfg: Any) -> int:
     """The first evaluation draw of a job: ``eval.seed + seed * experiment.eval_seed_stride``, so that each
     training seed is evaluated on its own draws and the algorithms of one seed share them."""
-    stride = ExperimentConfig.eval_seed_stride
-    if OmegaConf.select(cfg, "experiment.eval_seed_stride", default=None) is not None:
-        stride = integer_key(cfg, "experiment.eval_seed_stride", minimum=0)
+    stride = integer_key(cfg, "experiment.eval_seed_stride", minimum=0)
     return integer_key(cfg, "eval.seed", minimum=0) + integer_key(cfg, "seed", minimum=0) * stride
 
 

@@ -31,14 +31,15 @@ def experiment_names() -> list[str]:
 class ExperimentConfig:
     """The ``experiment:`` section of conf/config.yaml, set by a conf/experiment file."""
 
-    name: str | None = None
-    title: str | None = None
-    x: str | None = None
-    x_label: str | None = None
-    metrics: list[str] | None = None
-    panel: str | None = None
-    plots: dict[str, list[str]] | None = None
-    eval_seed_stride: int = 100
+    # conf/config.yaml's experiment section says what each key means and holds its values outside a sweep
+    name: str | None
+    title: str | None
+    x: str | None
+    x_label: str | None
+    metrics: list[str] | None
+    panel: str | None
+    plots: dict[str, list[str]] | None
+    eval_seed_stride: int
 
     def validate(self, path: str) -> None:
         require(

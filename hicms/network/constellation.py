@@ -163,14 +163,13 @@ def organise_tles(
     tles: list[tuple[str, str, str]],
     epoch: datetime,
     where: str,
-    con: ConstellationConfig | None = None,
+    con: ConstellationConfig,
     list_left_out: bool = False,
 ) -> TleGrid:
     """The +Grid of a TLE file at ``epoch`` (the module's rules), under a TLE domain's settings ``con`` (its
-    plane count, satellites per plane, pattern, shell tolerances and age limit; the defaults when None);
+    plane count, satellites per plane, pattern, shell tolerances and age limit);
     ``where`` names the file in messages. The log says how many satellites were left out and why; each of
     them is listed at INFO with ``list_left_out`` (``python -m hicms.tle``), else at DEBUG."""
-    con = con if con is not None else ConstellationConfig(source="tle")
     planes, sats_per_plane, pattern = con.planes, con.sats_per_plane, con.pattern
     shell_tolerance_km, shell_tolerance_deg, max_age_days = (
         con.shell_tolerance_km,

@@ -39,10 +39,10 @@ class WalkerPattern:
     phasing: int
     altitude_km: float
     inclination_deg: float
-    raan_spread_deg: float = 360.0
-    raan_offset_deg: float = 0.0
-    eccentricity: float = 0.0
-    arg_perigee_deg: float = 0.0
+    raan_spread_deg: float
+    raan_offset_deg: float
+    eccentricity: float
+    arg_perigee_deg: float
 
     @property
     def n_sats(self) -> int:

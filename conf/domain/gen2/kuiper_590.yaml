@@ -1,4 +1,8 @@
 # Kuiper 590 km shell (28 planes x 28 at 590 km, 33.0 deg: 784 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: KUIPER_590
 mission_type: CM
 resembles: "Kuiper 590 km shell"

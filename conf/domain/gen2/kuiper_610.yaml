@@ -1,4 +1,8 @@
 # Kuiper 610 km shell (36 planes x 36 at 610 km, 42.0 deg: 1,296 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: KUIPER_610
 mission_type: CM
 resembles: "Kuiper 610 km shell"

@@ -1,4 +1,8 @@
 # Kuiper 630 km shell (34 planes x 34 at 630 km, 51.9 deg: 1,156 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: KUIPER_630
 mission_type: CM
 resembles: "Kuiper 630 km shell"

@@ -1,4 +1,8 @@
 # OneWeb Gen2 55 deg shell (32 planes x 72 at 1200 km, 55.0 deg: 2,304 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: ONEWEB_G2_55
 mission_type: CM
 resembles: "OneWeb Gen2 55 deg shell"

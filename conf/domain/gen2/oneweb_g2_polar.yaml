@@ -1,4 +1,8 @@
 # OneWeb Gen2 near-polar shell (36 planes x 49 at 1200 km, 87.9 deg: 1,764 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: ONEWEB_G2_POLAR
 mission_type: CM
 resembles: "OneWeb Gen2 near-polar shell"

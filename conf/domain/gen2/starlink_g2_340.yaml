@@ -1,4 +1,8 @@
 # Starlink Gen2 340 km shell (48 planes x 110 at 340 km, 53.0 deg: 5,280 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_G2_340
 mission_type: CM
 resembles: "Starlink Gen2 340 km shell"

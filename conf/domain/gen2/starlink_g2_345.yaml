@@ -1,4 +1,8 @@
 # Starlink Gen2 345 km shell (48 planes x 110 at 345 km, 46.0 deg: 5,280 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_G2_345
 mission_type: CM
 resembles: "Starlink Gen2 345 km shell"

@@ -1,4 +1,8 @@
 # Starlink Gen2 360 km polar shell (30 planes x 120 at 360 km, 96.9 deg: 3,600 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_G2_360
 mission_type: CM
 resembles: "Starlink Gen2 360 km polar shell"

@@ -1,4 +1,8 @@
 # Starlink Gen2 525 km shell (28 planes x 120 at 525 km, 53.0 deg: 3,360 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_G2_525
 mission_type: CM
 resembles: "Starlink Gen2 525 km shell"

@@ -1,4 +1,8 @@
 # Starlink Gen2 535 km shell (28 planes x 120 at 535 km, 33.0 deg: 3,360 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_G2_535
 mission_type: CM
 resembles: "Starlink Gen2 535 km shell"

@@ -1,4 +1,8 @@
 # Starlink Gen2 604 km retrograde shell (12 planes x 12 at 604 km, 148.0 deg: 144 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_G2_604
 mission_type: CM
 resembles: "Starlink Gen2 604 km retrograde shell"

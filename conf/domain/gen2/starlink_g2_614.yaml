@@ -1,4 +1,8 @@
 # Starlink Gen2 614 km shell (18 planes x 18 at 614 km, 115.7 deg: 324 satellites)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_G2_614
 mission_type: CM
 resembles: "Starlink Gen2 614 km shell"

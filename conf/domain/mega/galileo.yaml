@@ -1,4 +1,8 @@
 # Galileo (Walker delta 56:24/3/1 at 23222 km)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: GALILEO
 mission_type: NM
 resembles: "Galileo"

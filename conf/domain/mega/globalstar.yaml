@@ -1,4 +1,8 @@
 # Globalstar (Walker delta 52:48/8/1 at 1414 km)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: GLOBALSTAR
 mission_type: OM
 resembles: "Globalstar"

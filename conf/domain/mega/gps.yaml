@@ -1,4 +1,8 @@
 # GPS (24-slot baseline, Walker approximation 55:24/6/2 at 20200 km)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: GPS
 mission_type: NM
 resembles: "GPS"

@@ -1,4 +1,8 @@
 # Iridium (Walker star 86.4:66/6/2 at 780 km)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: IRIDIUM
 mission_type: CM
 resembles: "Iridium"

@@ -1,4 +1,8 @@
 # OneWeb phase 1 (18 near-polar planes x 36 at 1200 km, 87.9 deg)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: ONEWEB
 mission_type: CM
 resembles: "OneWeb phase 1"

@@ -1,4 +1,8 @@
 # Starlink shell 1 (FCC SAT-MOD-20200417-00037: 72 planes x 22 at 550 km, 53 deg)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_S1
 mission_type: CM
 resembles: "Starlink shell 1"

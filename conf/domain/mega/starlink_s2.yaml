@@ -1,4 +1,8 @@
 # Starlink shell 2 (72 x 22 at 540 km, 53.2 deg)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_S2
 mission_type: CM
 resembles: "Starlink shell 2"

@@ -1,4 +1,8 @@
 # Starlink shell 3 (36 x 20 at 570 km, 70 deg)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_S3
 mission_type: CM
 resembles: "Starlink shell 3"

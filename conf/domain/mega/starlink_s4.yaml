@@ -1,4 +1,8 @@
 # Starlink polar shell (6 x 58 at 560 km, 97.6 deg)
+defaults:
+  - /domain_base/domain@_here_
+  - _self_
+
 name: STARLINK_S4
 mission_type: CM
 resembles: "Starlink polar shell"
