@@ -326,3 +326,16 @@ def test_the_tle_command_names_a_missing_file_and_a_bad_epoch(tmp_path, capsys):
     )
     assert main([str(IRIDIUM), "--epoch", "2026-13-01"]) == 2
     assert "--epoch='2026-13-01': not an ISO 8601 date-time" in capsys.readouterr().err
+
+
+def test_a_written_domain_file_composes_over_the_domain_base(tmp_path, capsys):
+    """``python -m hicms.tle --write`` writes a domain whose unset keys come from conf/domain_base/domain.yaml:
+    swapped into a scenario it validates, with the base's shell tolerance and the detected +Grid."""
+    from hicms.tle import main
+
+    assert main([str(IRIDIUM), "--like", "d1", "--write", str(tmp_path / "domain" / "iridium.yaml")]) == 0
+    cfg = compose(["domain@scenario.domains.D1=iridium", "scenario.name=k3_iridium"], config_dir=tmp_path)
+    d1 = {d.name: d for d in plan_config(cfg).scenario.domains.values()}["D1"]
+    assert d1.constellation.source == "tle" and d1.constellation.tle_file == "tle/iridium_next.tle"
+    assert d1.constellation.shell_tolerance_km == 10.0 and d1.constellation.planes is None
+    assert d1.mission_type == "CM"
