@@ -1,0 +1,8 @@
+- scenario=k6
+- mode=burst
+- algorithm=ncms
+- seed=2
+- +experiment=scalability
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs
