@@ -130,8 +130,9 @@ env:
   # IDL is feasible, the paper's A_TMS)
   tms_aux_when: no_station
   # what each entity of an observation shows: paper (B~, E~, Ce~, Rs~: storage, energy, SGL rate, remaining
-  # survival) or lookahead (beyond the paper: also the slots to the satellite's next station contact in the
-  # contact plan, which CGR plans on too; under faults the plan's, not the realized one: docs/model.md)
+  # survival), lookahead (beyond the paper: also the slots to the satellite's next station contact in the
+  # contact plan, which CGR plans on too; under faults the plan's, not the realized one: docs/model.md) or
+  # station_state (beyond the paper: the slots to its next contact with a station that is up now)
   observation: paper
 
 train:

@@ -82,3 +82,60 @@ def test_the_learned_networks_take_a_branch_per_feature():
             )
     td = learner.policy(env.reset())
     assert td["cs", "observation"].shape[-2] == 5 and td["cs", "tms_observation"].shape[-2] == 5
+
+
+def test_the_station_state_row_skips_a_station_that_is_down_now():
+    """``env.observation=station_state``: the slots to the plan's next contact with a station that is up in
+    this slot. Satellite 0's only contact is in slot 2 and the station is down in slots 0-1: while it is
+    down the row shows no contact (T = 3 slots, over 10 of survival), the plan's lookahead 2 and 1 slots;
+    once it is up, the contact."""
+    plan = tiny_plan(3, visible=[[False, False, False], [False, False, False], [True, False, False]])
+    env, _ = tiny_env(plan, {"created": [], "origin": [], "cls": []}, observation="station_state")
+    down = torch.tensor([[True], [True], [False]])
+    calm = {"links": torch.zeros(3, 2, dtype=torch.bool), "safe": torch.zeros(3, 3, dtype=torch.bool)}
+    env.script_faults([EpisodeFaults(calm["links"], down, calm["safe"], torch.zeros(3, 1, dtype=torch.bool))])
+    td = env.reset()
+    shown = [td["cs", "observation"][0, 0, LOOKAHEAD, 0].item()]
+    for _ in range(2):
+        td = advance(env, td, [HOLD, HOLD, HOLD])
+        shown.append(td["cs", "observation"][0, 0, LOOKAHEAD, 0].item())
+    assert shown == [torch.tensor(0.3).item(), torch.tensor(0.3).item(), 0.0]
+    # without faults every station is up: the row is the plan's lookahead
+    _, td = tiny_env(plan, {"created": [], "origin": [], "cls": []}, observation="station_state")
+    assert td["cs", "observation"][0, 0, LOOKAHEAD, 0].item() == torch.tensor(0.2).item()
+
+
+def test_the_station_state_row_is_each_satellites_nearest_contact_with_an_up_station():
+    """On K = 2 under heavy faults, the row equals a loop over stations: the first slot from now with the
+    satellite in view of a station that is up now; without faults, the plan's lookahead."""
+    overrides = ["scenario=k2", "time.n_slots=24", "algorithm.minibatch_slots=24", "faults=heavy"]
+    run = check_run(compose([*overrides, "env.observation=station_state"]), "train")
+    env = env_for(run.plan, run.env, None, "cpu", 0, batch_size=2)
+    policy = agent_for(run.algorithm, env, 0).learner.policy
+    td = env.reset()
+    assert not env._station_up[:, :4].all()  # some station is down in the slots checked
+    visible = env.plan.sgl_visible  # [T, N, G]
+    n_slots, n_sats, n_stations = visible.shape
+    for t in range(4):
+        up = env._station_up[:, t]  # [B, G]
+        for b in range(2):
+            expected = torch.full((n_sats,), n_slots)
+            for g in range(n_stations):
+                if not up[b, g]:
+                    continue
+                for n in range(n_sats):
+                    ahead = torch.nonzero(visible[t:, n, g]).flatten()
+                    if len(ahead):
+                        expected[n] = min(expected[n], int(ahead[0]))
+            expected = (expected / env.tables.max_survival).clamp(max=2.0)
+            shown = torch.empty(n_sats)
+            for g, idx in env.group_index.items():
+                shown[idx] = td[g, "observation"][b, :, LOOKAHEAD, 0]
+            assert torch.allclose(shown, expected)
+        td = env.step(policy(td))["next"]
+    nominal = check_run(compose([*overrides[:3], "env.observation=station_state"]), "train")
+    lookahead = check_run(compose([*overrides[:3], "env.observation=lookahead"]), "train")
+    a = env_for(nominal.plan, nominal.env, None, "cpu", 0, batch_size=1).reset()
+    b = env_for(lookahead.plan, lookahead.env, None, "cpu", 0, batch_size=1).reset()
+    for g in ("cs", "ncs"):
+        assert torch.equal(a[g, "observation"], b[g, "observation"])

@@ -63,8 +63,7 @@ class CmsEnv(EnvBase):
         self.plan = plan.to(device)
         self.setup = setup
         self.structure = setup.env.action_structure
-        lookahead = setup.env.observation == "lookahead"
-        self.features = structures.LOOKAHEAD_FEATURES if lookahead else structures.PAPER_FEATURES
+        self.features = structures.FEATURES[setup.env.observation]
         self.antennas = antennas_per_station
         domains = list(domains)
         if len(domains) != len(plan.domains):
@@ -116,6 +115,7 @@ class CmsEnv(EnvBase):
         self._episode_faults: list[EpisodeFaults | None] = [None] * self.batch_size[0]
         self._scripted_faults: list[EpisodeFaults] | None = None
         self._links: LinkTables | None = None
+        self._station_up: torch.Tensor | None = None  # [B, T, G] under faults: which stations are up
         self._scripted: list[dict[str, torch.Tensor]] | None = None
         self._state: TensorDict | None = None
         self._used: int | None = None  # the mission buffer's used-column bound (dynamics.used_width)
@@ -507,6 +507,7 @@ class CmsEnv(EnvBase):
         """Each scenario's realized links and masks for its episode's faults (``hicms.env.faults``)."""
         faults = EpisodeFaults.stack(self._episode_faults)
         self._links = realize(self.plan, faults, self.setup.faults.rain.rate_factor)
+        self._station_up = ~faults.station_down
         self._mask_table = self._masks_of(self._links.feasible)
 
     def _at_slot(self, table: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
@@ -543,7 +544,8 @@ class CmsEnv(EnvBase):
         b_size = self.batch_size[0]
         t = self._state["t"].clamp(max=self.plan.n_slots - 1)
         rate = self._at_slot(self.links.sgl_mean_rate_mbps, t)
-        states = self.observer.joint_states(self.observer.feature_table(self._state, self.tables, rate))
+        up = None if self._station_up is None else self._at_slot(self._station_up, t)
+        states = self.observer.joint_states(self.observer.feature_table(self._state, self.tables, rate, up))
         out = TensorDict({}, batch_size=[b_size], device=self.device)
         self._masks = {}
         for g in GROUPS:

@@ -48,13 +48,19 @@ class Observer:
                 self.mean_count = 1.0 + (isls >= 0).sum(1).float()[:, None]  # [n, 1]
 
     def feature_table(
-        self, state: TensorDictBase, tables: StaticTables, sgl_mean_rate_mbps: torch.Tensor
+        self,
+        state: TensorDictBase,
+        tables: StaticTables,
+        sgl_mean_rate_mbps: torch.Tensor,
+        station_up: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Per-satellite (B~, E~, Ce~, Rs~), normalised and clipped to [0, 2] (docs/model.md), feature-major
         [B, F, N + 1] with a zero column N for absent relays, each feature written in place into its row;
         ``sgl_mean_rate_mbps`` [B, N] is the slot's (the realized one under faults). Under
         ``env.observation=lookahead`` a fifth row holds the slots to the next station contact in the plan, in
-        units of the longest survival (as Rs~)."""
+        units of the longest survival (as Rs~); under ``station_state`` the slots to the plan's next contact
+        with a station that is up in this slot (``station_up`` [B, G]; None: every station), as if a station
+        down now stayed down."""
         n = self.n_sats
         t = state["t"].clamp(max=tables.n_slots - 1)
         table = torch.zeros(state.batch_size[0], len(self.features), n + 1, device=t.device)
@@ -66,6 +72,11 @@ class Observer:
         torch.div(mean_remaining, tables.max_survival, out=table[:, 3, :n])
         if self.features == structures.LOOKAHEAD_FEATURES:
             torch.div(tables.slots_to_contact[t], tables.max_survival, out=table[:, 4, :n])
+        elif self.features == structures.STATION_STATE_FEATURES:
+            to_station = tables.slots_to_station[t]  # [B, N, G]
+            if station_up is not None:
+                to_station = to_station.masked_fill(~station_up[:, None, :], tables.n_slots)
+            torch.div(to_station.amin(-1), tables.max_survival, out=table[:, 4, :n])
         return table.clamp_(0.0, 2.0)
 
     def joint_states(self, table: torch.Tensor) -> dict[str, dict[str, torch.Tensor]]:

@@ -31,6 +31,8 @@ class StaticTables:
     # [T, N] slots from t to the satellite's next slot with a station in view in the plan (0: in view at t);
     # T where none follows (env.observation=lookahead)
     slots_to_contact: torch.Tensor
+    # [T, N, G] int16 likewise per station (env.observation=station_state; None under the other observations)
+    slots_to_station: torch.Tensor | None
     harvest_j: torch.Tensor  # [T, N] P_h * min(tau, sunlit seconds)
     storage_max: torch.Tensor  # [N] Gbit
     battery_max: torch.Tensor  # [N] J
@@ -98,10 +100,10 @@ def link_tables(
 
 
 def slots_to_next(visible: torch.Tensor) -> torch.Tensor:
-    """[T, N] long: for each slot t and column, the slots from t to the first slot t' >= t where ``visible``
-    [T, N] holds, or T where none does (a reversed running minimum of the visible slots' indices)."""
+    """[T, ...] long: for each slot t and column, the slots from t to the first slot t' >= t where ``visible``
+    [T, ...] holds, or T where none does (a reversed running minimum of the visible slots' indices)."""
     slots = visible.shape[0]
-    index = torch.arange(slots, device=visible.device)[:, None]
+    index = torch.arange(slots, device=visible.device).view(-1, *[1] * (visible.dim() - 1))
     at = torch.where(visible, index, 2 * slots)
     following = at.flip(0).cummin(0).values.flip(0)
     return torch.where(following < 2 * slots, following - index, slots)
@@ -149,6 +151,11 @@ def build_tables(
         best_elevation=links.best_elevation,
         sgl_mean_rate_mbps=links.sgl_mean_rate_mbps,
         slots_to_contact=slots_to_next(links.feasible[..., 0]),
+        slots_to_station=(
+            slots_to_next(plan.sgl_visible).to(torch.int16)
+            if setup.env.observation == "station_state"
+            else None
+        ),
         harvest_j=harvest.double(),
         storage_max=storage_max,
         battery_max=battery_max,
