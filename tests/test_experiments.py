@@ -1122,3 +1122,14 @@ def test_report_without_bounds_or_runs(tmp_path):
     assert summary["experiments"] == [] and summary["problems"] == []
     assert "No bound.json" in (tmp_path / "report" / "report.md").read_text()
     assert report_main([str(tmp_path / "nowhere")]) == 2
+
+
+def test_report_values_sort_with_their_numbers_read_as_numbers():
+    """Scenario names and a bound table's problem overrides sort by their numbers, decimals included (the
+    faults table lists intensity 0, 0.25, 0.5, 0.75, 1 in that order), and modes common before burst."""
+    from hicms.report.cells import natural_key, sort_values
+
+    labels = [f"faults.intensity={x} faults=heavy" for x in ("0.5", "0", "0.25", "1", "0.75")]
+    assert sorted(labels, key=natural_key) == [labels[i] for i in (1, 2, 0, 4, 3)]
+    assert sort_values(["k10", "k2", "k3"]) == ["k2", "k3", "k10"]
+    assert sort_values(["burst", "common"]) == ["common", "burst"]

@@ -288,12 +288,13 @@ def sort_values(values) -> list:
     values = list(values)
     if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values if v is not None):
         return sorted(values, key=lambda v: (v is None, v if v is not None else 0))
+    return sorted(values, key=lambda v: (MODE_ORDER.get(v, len(MODE_ORDER)), natural_key(v)))
 
-    def natural(v):
-        parts = [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(v))]
-        return MODE_ORDER.get(v, len(MODE_ORDER)), parts
 
-    return sorted(values, key=natural)
+def natural_key(value) -> list:
+    """A name's sort key with its numbers read as numbers: k2 < k10, intensity=0.25 < intensity=0.5."""
+    parts = re.split(r"(\d+(?:\.\d+)?)", str(value))
+    return [float(p) if i % 2 else p for i, p in enumerate(parts)]
 
 
 def cell_places(cells: list[Cell]) -> list[tuple[Any, Any]]:

@@ -29,6 +29,7 @@ from hicms.report.cells import (
     cell_stat,
     fmt,
     has_metric,
+    natural_key,
     peak_and_last,
     recorded_anywhere,
     same_value,
@@ -353,7 +354,13 @@ def bound_table(exp: Experiment, bounds: list[Bound]) -> tuple[str, list[dict[st
     scenarios = sort_values({k[0] for k in percents})
     head = ["scenario", "mode", "problem overrides", "mean bound"] + series
     body, rows = [], []
-    for key in sorted(percents, key=lambda k: (scenarios.index(k[0]), MODE_ORDER.get(k[1], 2), k[2])):
+
+    def order(key: tuple) -> tuple:
+        """Scenario, mode, then the problem's overrides naturally (faults.intensity=0.25 before 0.5)."""
+        label = next(b.label for b in bounds if (b.scenario, b.mode, b.problem) == key)
+        return scenarios.index(key[0]), MODE_ORDER.get(key[1], 2), natural_key(label), key[2]
+
+    for key in sorted(percents, key=order):
         same = [b for b in bounds if (b.scenario, b.mode, b.problem) == key]
         label = same[0].label
         line = [key[0], key[1], label or "—", fmt(sum(b.completed for b in same) / len(same))]
