@@ -4,11 +4,10 @@
 
 prints the planes, the pattern and every satellite left out (with its reason), at this file's TLE epoch unless
 ``--epoch`` names another (a scenario of several TLE files starts at the latest of their epochs), and with
-``--write`` writes a domain file: ``source: tle``, the file, the keys given here (planes, sats per plane,
-pattern; conf/domain_base/domain.yaml lists all and the values of those left out), and the name, mission type and missions of the stock domain
-``--like``. The file
-is used by swapping it in: ``--config-dir myconf domain@scenario.domains.D1=iridium scenario.name=...``
-(docs/own_constellation.md).
+``--write`` writes a domain file over conf/domain_base/domain.yaml (which lists every key and the values of
+those left out): ``source: tle``, the file, the keys given here (planes, sats per plane, pattern), and the
+name, mission type and missions of the stock domain ``--like``. The file is used by swapping it in:
+``--config-dir myconf domain@scenario.domains.D1=iridium scenario.name=...`` (docs/own_constellation.md).
 """
 
 from __future__ import annotations

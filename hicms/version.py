@@ -11,42 +11,14 @@ __version__ = "0.1.0"
 # checkpoint of another version is resumed or evaluated (``hicms.checkpoint.run_identity``).
 RESULTS_VERSION = 1
 
-# configuration keys added after results were archived (or written out in conf/ where older configurations
-# left them to the code), with the value that reproduces the earlier behaviour: at that value a key is left
-# out of a job's identity (``hicms.experiment.job_identity``), so archived jobs keep theirs (and are reused)
-# and a job that sets it otherwise is a new job; a checkpoint's identity is compared without them likewise
-# (``hicms.checkpoint.differences``), so a run resumes across the key's addition. A ``*`` stands for every
-# key of its mapping (each domain). An inactive ``faults`` section is treated the same way (the fault-free
-# network).
-_DOMAIN_LEFT_OUT = {  # conf/domain_base/domain.yaml
-    "resembles": "",
-    "source_note": "",
-    **{
-        f"constellation.{key}": value
-        for key, value in {
-            "source": "walker",
-            "planes": None,
-            "sats_per_plane": None,
-            "altitude_km": 0.0,
-            "inclination_deg": 0.0,
-            "pattern": None,
-            "phasing": 0,
-            "raan_spread_deg": None,
-            "raan_offset_deg": 0.0,
-            "eccentricity": 0.0,
-            "arg_perigee_deg": 0.0,
-            "tle_file": None,
-            "shell_tolerance_km": 10.0,
-            "shell_tolerance_deg": 3.0,
-            "stale_days": 14.0,
-            "max_age_days": 365.0,
-        }.items()
-    },
-}
+# configuration keys added after results were archived, with the value that reproduces the earlier
+# behaviour: at that value a key is left out of a job's identity (``hicms.experiment.job_identity``), so
+# archived jobs keep theirs (and are reused) and a job that sets it otherwise is a new job; a checkpoint's
+# identity is compared without them likewise (``hicms.checkpoint.differences``), so a run resumes across the
+# key's addition. An inactive ``faults`` section is treated the same way (the fault-free network).
 IDENTITY_DEFAULTS = {
-    **{f"scenario.domains.*.{key}": value for key, value in _DOMAIN_LEFT_OUT.items()},
-    "scenario.epoch_utc": None,
     "ground.stations": [],
+    "scenario.epoch_utc": None,
     "mode.burst.rate_on_top": False,
     "eval.allow_changed": [],
     "env.relay_credit": "unconditional",
@@ -55,6 +27,23 @@ IDENTITY_DEFAULTS = {
     "algorithm.advantage": "td0",
     "algorithm.gae_lambda": 0.95,
     "algorithm.normalize_advantage": False,
+}
+
+
+# the keys of a domain's constellation that conf/domain_base/domain.yaml writes out and that the shipped domain
+# files of a Walker pattern and of a TLE file left to the code before it, at the code's values then: dropped
+# from identities at those values (``hicms.config.without_unchanging``), so that every identity a result
+# recorded stays its identity.
+LEFT_TO_THE_CODE = {
+    "walker": {
+        **{"raan_spread_deg": None, "raan_offset_deg": 0.0, "eccentricity": 0.0, "arg_perigee_deg": 0.0},
+        **{"tle_file": None, "shell_tolerance_km": 10.0, "shell_tolerance_deg": 3.0},
+        **{"stale_days": 14.0, "max_age_days": 365.0},
+    },
+    "tle": {
+        **{"altitude_km": 0.0, "inclination_deg": 0.0, "phasing": 0},
+        **{"raan_spread_deg": None, "raan_offset_deg": 0.0, "eccentricity": 0.0, "arg_perigee_deg": 0.0},
+    },
 }
 
 

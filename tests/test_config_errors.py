@@ -160,9 +160,9 @@ def test_the_shipped_files_are_the_one_place_of_every_value():
     with pytest.raises(ConfigError, match=r"^time\.n_slots: missing required key$"):
         plan_config(cfg)
     cfg = compose([])
-    del cfg.scenario.domains.D2.constellation.phasing
+    del cfg.scenario.domains.D2.missions.survival_slots
     with pytest.raises(
-        ConfigError, match=r"^scenario\.domains\.D2\.constellation\.phasing: missing required key$"
+        ConfigError, match=r"^scenario\.domains\.D2\.missions\.survival_slots: missing required key$"
     ):
         plan_config(cfg)
     cfg = compose([])

@@ -22,7 +22,7 @@ from omegaconf import OmegaConf
 from scipy import stats
 
 from hicms import experiment
-from hicms.config import CONF_DIR, ConfigError, compose, env_setup, hydra_context, plan_config
+from hicms.config import ConfigError, compose, env_setup, hydra_context, plan_config
 from hicms.experiment import experiment_config, experiment_names, job_identity, run_point
 from hicms.experiment import job as experiment_job
 from hicms.missions import mission_classes
@@ -255,28 +255,22 @@ def test_a_key_added_at_its_old_behaviour_keeps_archived_identities():
 
 
 @pytest.mark.parametrize(
-    ("scenario", "domain_files"),
-    [
-        ("k3", {"D1": "d1", "D2": "d2", "D3": "d3"}),
-        ("k4_gps_tle", {"D1": "d1", "D2": "d2", "D3": "d3", "D4": "d4_tle"}),
-    ],
+    "scenario",
+    [["scenario=k3"], ["scenario=k3", "domain@scenario.domains.D1=d1_iridium_tle", "scenario.name=x"]],
 )
-def test_the_keys_a_domain_file_leaves_out_keep_archived_identities(scenario, domain_files):
-    """Configs saved before conf/domain_base/domain.yaml wrote out a domain's optional keys lack those its
-    domain file leaves out (under any domain name), the scenario's epoch and the ground's empty inline
-    stations: at those values the keys are no part of the identity, in a job's and in a checkpoint's; set
-    otherwise they are another job."""
+def test_the_keys_a_domain_file_leaves_out_keep_archived_identities(scenario):
+    """Configs saved before conf/domain_base/domain.yaml wrote out a domain's optional keys lack those the
+    domain files then left to the code (``LEFT_TO_THE_CODE``, by the domain's source), the scenario's epoch
+    and the ground's empty inline stations: at those values the keys are no part of the identity, in a job's
+    and in a checkpoint's; set otherwise they are another job."""
     from hicms.checkpoint import comparable, run_identity
+    from hicms.version import LEFT_TO_THE_CODE
 
-    cfg = compose([f"scenario={scenario}", "algorithm=hicms"])
+    cfg = compose([*scenario, "algorithm=hicms"])
     older = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
-    base = OmegaConf.load(CONF_DIR / "domain_base" / "domain.yaml")
-    for name, domain in older.scenario.domains.items():
-        shipped = OmegaConf.load(CONF_DIR / "domain" / f"{domain_files[name]}.yaml")
-        for key in base.constellation:
-            if key not in shipped.constellation:
-                del domain.constellation[key]
-        assert set(domain.constellation) < set(cfg.scenario.domains[name].constellation)
+    for domain in older.scenario.domains.values():
+        for key in LEFT_TO_THE_CODE[domain.constellation.source]:
+            del domain.constellation[key]
     del older.scenario["epoch_utc"], older.ground["stations"]
     assert job_identity(cfg) == job_identity(older)
     assert comparable(run_identity(cfg)) == comparable(run_identity(older))
@@ -284,9 +278,7 @@ def test_the_keys_a_domain_file_leaves_out_keep_archived_identities(scenario, do
         "scenario.domains.D2.constellation.eccentricity=0.001",
         "scenario.domains.D3.resembles=x",
     ):
-        assert job_identity(compose([f"scenario={scenario}", "algorithm=hicms", changed])) != job_identity(
-            cfg
-        )
+        assert job_identity(compose([*scenario, "algorithm=hicms", changed])) != job_identity(cfg)
 
 
 @pytest.mark.parametrize("algorithm", ["hicms", "icms", "idms", "ncms"])

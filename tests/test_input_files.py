@@ -383,7 +383,9 @@ def test_a_non_finite_link_rate_names_the_link(monkeypatch):
     ],
 )
 def test_plan_settings_outside_their_physical_range(override, message):
-    overrides = [override] if not override.startswith("+ground") else ["ground.stations_file=null", override]
+    overrides = (
+        [override] if not override.startswith("ground.stations=") else ["ground.stations_file=null", override]
+    )
     with pytest.raises(ConfigError, match=re.escape(message)):
         plan_config(compose(["scenario=k2", *overrides]))
 

@@ -139,3 +139,10 @@ def test_the_station_state_row_is_each_satellites_nearest_contact_with_an_up_sta
     b = env_for(lookahead.plan, lookahead.env, None, "cpu", 0, batch_size=1).reset()
     for g in ("cs", "ncs"):
         assert torch.equal(a[g, "observation"], b[g, "observation"])
+
+
+def test_every_observation_reading_has_its_features():
+    from hicms.config.env import OBSERVATIONS
+    from hicms.env import structures
+
+    assert tuple(structures.FEATURES) == OBSERVATIONS

@@ -339,3 +339,21 @@ def test_a_written_domain_file_composes_over_the_domain_base(tmp_path, capsys):
     assert d1.constellation.source == "tle" and d1.constellation.tle_file == "tle/iridium_next.tle"
     assert d1.constellation.shell_tolerance_km == 10.0 and d1.constellation.planes is None
     assert d1.mission_type == "CM"
+
+
+def test_a_domain_file_without_the_domain_base_is_told_how_to_take_it(tmp_path):
+    """A domain file written for an older hicms has no defaults list: the error says which keys it lacks
+    and how to take them, not that a TLE domain needs a Walker key."""
+    (tmp_path / "domain").mkdir()
+    (tmp_path / "domain" / "old.yaml").write_text(
+        "name: D1\nmission_type: CM\nresembles: x\nsource_note: y\n"
+        "constellation: {source: tle, tle_file: tle/iridium_next.tle}\n"
+        "missions: {common_total: 10, volume_gbit: 1.0, survival_slots: 18}\n"
+    )
+    cfg = compose(["domain@scenario.domains.D1=old", "scenario.name=k3_old"], config_dir=tmp_path)
+    with pytest.raises(
+        ConfigError,
+        match=r"^scenario\.domains\.D1: its domain file leaves out planes, sats_per_plane, altitude_km, .* "
+        r"start it with `defaults: \[/domain_base/domain@_here_, _self_\]`$",
+    ):
+        plan_config(cfg)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from hicms.config.base import MISSION_TYPES, build, require, to_container
-from hicms.version import IDENTITY_DEFAULTS
+from hicms.version import IDENTITY_DEFAULTS, LEFT_TO_THE_CODE
 
 PRIORITY_ATTRIBUTES = ("delay_tolerance", "arrival_rate", "data_volume")
 
@@ -262,29 +262,33 @@ def faults_active(node: Any) -> bool:
 def without_unchanging(node: dict[str, Any]) -> dict[str, Any]:
     """``node``, a configuration as nested mappings (changed in place and returned), without what changes no
     result and older records lack: keys at the value that reproduces the behaviour from before they existed
-    (``IDENTITY_DEFAULTS``) and an inactive ``faults`` section (the fault-free network). Job identities,
+    (``IDENTITY_DEFAULTS``), the domain keys older domain files left to the code (``LEFT_TO_THE_CODE``) and
+    an inactive ``faults`` section (the fault-free network). Job identities,
     checkpoint identities and the report's problems all compare configurations through it."""
     for key, legacy in IDENTITY_DEFAULTS.items():
         *parents, last = key.split(".")
-        for sub in _sections(node, parents):
-            if last in sub and sub[last] == legacy:
-                del sub[last]
+        sub: Any = node
+        for part in parents:
+            sub = sub.get(part) if isinstance(sub, dict) else None
+        if isinstance(sub, dict) and last in sub and sub[last] == legacy:
+            del sub[last]
+    _without_written_out_domain_keys(node.get("scenario"))
     if not faults_active(node.get("faults")):
         node.pop("faults", None)
     return node
 
 
-def _sections(node: Any, path: list[str]) -> list[dict[str, Any]]:
-    """The mappings at ``path`` under ``node``, a ``*`` standing for every key of its mapping (each domain)."""
-    found = [node] if isinstance(node, dict) else []
-    for part in path:
-        found = [
-            child
-            for sub in found
-            for child in (sub.values() if part == "*" else [sub.get(part)])
-            if isinstance(child, dict)
-        ]
-    return found
+def _without_written_out_domain_keys(scenario: Any) -> None:
+    """``LEFT_TO_THE_CODE``: a domain's keys that older domain files left out, at the values they then took."""
+    if not isinstance(scenario, dict) or not isinstance(scenario.get("domains"), dict):
+        return
+    for domain in scenario["domains"].values():
+        con = domain.get("constellation") if isinstance(domain, dict) else None
+        if not isinstance(con, dict):
+            continue
+        for key, legacy in LEFT_TO_THE_CODE.get(con.get("source"), {}).items():
+            if key in con and con[key] == legacy:
+                del con[key]
 
 
 @dataclass

@@ -507,4 +507,26 @@ class PlanConfig:
 def plan_config(cfg: Any) -> PlanConfig:
     """The contact-plan part of a composed configuration, validated."""
     keys = ("scenario", "ground", "time", "geometry", "links", "sgl")
-    return build(PlanConfig, {k: to_container(cfg[k]) for k in keys if k in cfg}, "")
+    data = {k: to_container(cfg[k]) for k in keys if k in cfg}
+    _check_domain_base(data.get("scenario"))
+    return build(PlanConfig, data, "")
+
+
+def _check_domain_base(scenario: Any) -> None:
+    """A domain file that does not start from conf/domain_base/domain.yaml (one written for an older hicms)
+    lacks the keys it leaves out: say how to take them, rather than name a key it should not set."""
+    domains = scenario.get("domains") if isinstance(scenario, dict) else None
+    if not isinstance(domains, dict):
+        return
+    base = to_container(OmegaConf.load(CONF_DIR / "domain_base" / "domain.yaml"))
+    for key, domain in domains.items():
+        if not isinstance(domain, dict) or not isinstance(domain.get("constellation"), dict):
+            continue
+        missing = [k for k in base["constellation"] if k not in domain["constellation"]]
+        missing += [k for k in base if k != "constellation" and k not in domain]
+        if missing:
+            raise ConfigError(
+                f"scenario.domains.{key}: its domain file leaves out {', '.join(missing)} without taking "
+                "them from conf/domain_base/domain.yaml: start it with "
+                "`defaults: [/domain_base/domain@_here_, _self_]`"
+            )

@@ -1,6 +1,6 @@
 """What the agents observe (docs/model.md, "State, actions and rewards"): every satellite's features (the
-paper's B~, E~, Ce~ and Rs~, and beyond the paper the lookahead's next station contact) and each group's joint
-states read from them. The masks are the env's (they follow its links, which faults change)."""
+paper's B~, E~, Ce~ and Rs~, and beyond the paper the next station contact, in the plan or with a station up
+now) and each group's joint states read from them. The masks are the env's (they follow its links, which faults change)."""
 
 from __future__ import annotations
 

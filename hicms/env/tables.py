@@ -31,7 +31,7 @@ class StaticTables:
     # [T, N] slots from t to the satellite's next slot with a station in view in the plan (0: in view at t);
     # T where none follows (env.observation=lookahead)
     slots_to_contact: torch.Tensor
-    # [T, N, G] int16 likewise per station (env.observation=station_state; None under the other observations)
+    # [T, N, G] likewise per station, int16 below 2**15 slots (env.observation=station_state; None otherwise)
     slots_to_station: torch.Tensor | None
     harvest_j: torch.Tensor  # [T, N] P_h * min(tau, sunlit seconds)
     storage_max: torch.Tensor  # [N] Gbit
@@ -152,7 +152,7 @@ def build_tables(
         sgl_mean_rate_mbps=links.sgl_mean_rate_mbps,
         slots_to_contact=slots_to_next(links.feasible[..., 0]),
         slots_to_station=(
-            slots_to_next(plan.sgl_visible).to(torch.int16)
+            slots_to_next(plan.sgl_visible).to(torch.int16 if t_slots < 2**15 else torch.int32)
             if setup.env.observation == "station_state"
             else None
         ),

@@ -202,7 +202,7 @@ def organise_tles(
             raise ConfigError(
                 f"{where}: {names[k]!r}, the satellite closest to the epoch, is {ages[k]:.0f} days from its TLE "
                 f"epoch: more than max_age_days={max_age_days:g}; set scenario.epoch_utc near the TLEs' epochs "
-                "(or null: the TLEs' own; +scenario.epoch_utc where the scenario file lacks it)"
+                "(or null: the TLEs' own)"
             )
         first = int(np.flatnonzero(err != 0)[0])
         raise ConfigError(

@@ -138,7 +138,7 @@ def scenario_epoch(cfg: PlanConfig, tles: dict[str, list[tuple[str, str, str]]])
         raise ConfigError(
             f"time.epoch_utc={cfg.time.epoch_utc!r}: a scenario that flies TLEs starts at its TLEs' epoch, "
             "and time.epoch_utc is not used; to fly the TLEs at another time set "
-            f"scenario.epoch_utc={cfg.time.epoch_utc!r} (+scenario.epoch_utc where the scenario file lacks it)"
+            f"scenario.epoch_utc={cfg.time.epoch_utc!r}"
         )
     epoch = tle_epoch(tles)
     log.info("scenario %s: slot 0 at the TLEs' epoch %s", cfg.scenario.name, epoch.isoformat())
