@@ -284,3 +284,41 @@ def test_bad_fault_settings_name_the_key(override, message):
     with pytest.raises(ConfigError) as info:
         env_setup(compose([override]))
     assert message in str(info.value)
+
+
+def test_cgr_that_knows_the_stations_plans_without_those_down_now():
+    """``algorithm=cgr_station``: each slot's choices are CGR's replanned step towards the earliest-delivery
+    routes of the nominal plan without the contacts of the stations down in that slot, the dynamic program
+    run whole on those tables (the reference); it differs from CGR somewhere, and without faults it is CGR."""
+    import dataclasses
+
+    from hicms.contact_graph import earliest_delivery, route_step
+
+    cfg = compose(["scenario=k2", "algorithm=cgr_station", "faults=heavy", "env.check_actions=true"])
+    env = env_from_config(cfg, batch_size=2, seed=3)
+    knowing, plain = CgrPolicy(env, knows_stations=True), CgrPolicy(env)
+    td = env.reset()
+    differs = False
+    with torch.no_grad():
+        for _ in range(env.plan.n_slots):
+            t = env.state["t"].clone()
+            ours = knowing(td.clone())
+            differs |= not torch.equal(ours["cs", "action"], plain(td.clone())["cs", "action"])
+            for b in range(2):
+                up = env.station_up[b, int(t[b])]
+                feasible = env.tables.feasible.clone()
+                feasible[..., 0] = (env.plan.sgl_visible & up).any(-1)
+                keys = earliest_delivery(dataclasses.replace(env.tables, feasible=feasible), wait="idle").key
+                mask = torch.zeros_like(env.tables.feasible[0])
+                mask[env.tables.cs_index, :-1] = td["cs", "action_mask"][b, :, :-1]
+                mask[env.tables.ncs_index, :5] = td["ncs", "action_mask"][b, :, :-1]
+                _, choice = route_step(
+                    mask, keys[int(t[b]) + 1], int(t[b]), knowing.target, knowing.routes.span, "idle"
+                )
+                assert torch.equal(ours["cs", "action"][b], choice[env.tables.cs_index])
+            td = env.step(ours)["next"]
+    assert differs
+    m = td["metrics"]
+    assert torch.equal(m["generated"], m["completed"] + m["expired"] + m["dropped"] + m["stored"])
+    clear = env_from_config(compose(["scenario=k2", "algorithm=cgr_station"]), plan=env.plan, batch_size=1)
+    assert not CgrPolicy(clear, knows_stations=True).knows_stations

@@ -33,6 +33,7 @@ REGISTRY = {
     "ncms": Registered("rule", "direct", "first_feasible"),
     "bts": Registered("rule", "flat", "uniform"),
     "cgr": Registered("rule", "flat"),
+    "cgr_station": Registered("rule", "flat"),
 }
 LEARNED = tuple(n for n, r in REGISTRY.items() if r.kind == "learned")
 RULE_BASED = tuple(n for n, r in REGISTRY.items() if r.kind == "rule")
@@ -114,10 +115,10 @@ def agent_for(spec: AlgorithmSpec, env, seed: int) -> Agent:
 
         learner = MultiStageA2C(env.stages(), spec.a2c).to(env.device)
         return Agent(spec.name, learner.policy, learner)
-    if spec.name == "cgr":
+    if spec.name in ("cgr", "cgr_station"):
         from hicms.algorithms.cgr import CgrPolicy
 
-        return Agent(spec.name, CgrPolicy(env))
+        return Agent(spec.name, CgrPolicy(env, knows_stations=spec.name == "cgr_station"))
     from hicms.algorithms.rules import MaskedRulePolicy
 
     generator = torch.Generator(device=env.device).manual_seed(seed)

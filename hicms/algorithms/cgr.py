@@ -25,6 +25,9 @@ Where this approximates ION's CGR (docs/cgr.md has the details):
   next hop is down in the slot (its mask says so) replans from where it is: the best first step among the
   links up now, towards the nominal routes of the next slot, as ION does after a contact fails. CGR never
   knows a future fault, and a route whose next hop is up is kept (the replanned step is then the same).
+- ``algorithm=cgr_station`` (beyond ION) also knows which stations are up now, as a ground segment could tell
+  it: whenever that changes, it plans its routes again from the current slot on the nominal plan without the
+  contacts of the stations down now (as if they stayed down), and replans a down next hop as CGR does.
 
 Example:
     >>> from hicms.env import make_env
@@ -52,7 +55,7 @@ class CgrPolicy(TensorDictModuleBase):
     ISLs and IDLs in one action.
     """
 
-    def __init__(self, env):
+    def __init__(self, env, knows_stations: bool = False):
         super().__init__()
         if env.structure != "flat":
             raise ValueError(
@@ -76,6 +79,15 @@ class CgrPolicy(TensorDictModuleBase):
         self.register_buffer("cs_action", choice[:, tables.cs_index].clone())
         self.register_buffer("ncs_action", ncs_actions(ncs, hold))
         self.n_slots = tables.n_slots
+        # cgr_station: the routes of each scenario planned for the stations up when they last changed
+        self.knows_stations = knows_stations and env.may_fault
+        if self.knows_stations:
+            self._station_up = lambda: env.station_up  # not a submodule: the env is not the policy's
+            self.register_buffer("sgl_visible", env.plan.sgl_visible.clone())  # [T, N, G]
+            self.register_buffer("nominal", tables.feasible.clone())  # [T, N, L + 2]
+            self._planned_for: torch.Tensor | None = None  # [B, G] stations up when the routes were planned
+            self._planned_from: torch.Tensor | None = None  # [B] the slot they were planned from
+            self._keys: torch.Tensor | None = None  # [B, T + 1, N] route keys of those plans
 
     def forward(self, tensordict: TensorDictBase, env=None) -> TensorDictBase:
         if env is not None:
@@ -103,12 +115,33 @@ class CgrPolicy(TensorDictModuleBase):
         )
         feasible[:, self.cs_index, :-1] = cs_mask[..., :-1].to(feasible.device)
         feasible[:, self.ncs_index, : ncs_mask.shape[-1] - 1] = ncs_mask[..., :-1].to(feasible.device)
-        nxt = self.routes.key[t + 1]  # [B, N]
+        nxt = self._station_keys(t) if self.knows_stations else self.routes.key[t + 1]  # [B, N]
         _, choice = route_step(feasible, nxt, t[:, None], self.target, self.routes.span, "idle")
         tensordict.set(("cs", "action"), choice[:, self.cs_index].to(cs_mask.device))
         ncs = ncs_actions(choice[:, self.ncs_index], self.n_choices - 1)
         tensordict.set(("ncs", "action"), ncs.to(ncs_mask.device))
         return tensordict
+
+    def _station_keys(self, t: torch.Tensor) -> torch.Tensor:
+        """[B, N] route keys of slot t + 1 planned without the stations down now: the scenarios whose up
+        stations changed since their routes were planned, or that started again before the slot planned
+        from (a new episode), are planned again from slot t (a backward pass of the same dynamic program over
+        the slots left)."""
+        up = self._station_up()[torch.arange(t.shape[0], device=t.device), t]  # [B, G]
+        if self._planned_for is None or self._planned_for.shape != up.shape:
+            self._planned_for = torch.zeros_like(up)
+            self._planned_from = torch.full_like(t, self.n_slots)
+            self._keys = self.routes.key[None].repeat(up.shape[0], 1, 1)
+        changed = (up != self._planned_for).any(-1) | (t < self._planned_from)
+        for b in torch.nonzero(changed).flatten().tolist():
+            keys = self._keys[b]
+            feasible = self.nominal.clone()
+            feasible[..., 0] = (self.sgl_visible & up[b]).any(-1)
+            for s in range(self.n_slots - 1, int(t[b]) - 1, -1):
+                keys[s], _ = route_step(feasible[s], keys[s + 1], s, self.target, self.routes.span, "idle")
+            self._planned_for[b] = up[b]
+            self._planned_from[b] = t[b]
+        return self._keys[torch.arange(t.shape[0], device=t.device), t + 1]
 
 
 def ncs_actions(choice: torch.Tensor, hold: int) -> torch.Tensor:

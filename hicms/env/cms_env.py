@@ -535,6 +535,13 @@ class CmsEnv(EnvBase):
         return self.faults is not None or self._scripted_faults is not None
 
     @property
+    def station_up(self) -> torch.Tensor | None:
+        """[B, T, G] bool under faults: which stations are up in each slot of each scenario's episode (what
+        ``env.observation=station_state`` and ``algorithm=cgr_station`` read of the current slot); None
+        without faults, every station up."""
+        return self._station_up
+
+    @property
     def links(self) -> StaticTables | LinkTables:
         """The links the scenarios step on: the plan's tables ([T, ...]), or under faults each scenario's
         realized ones since the last reset ([B, T, ...]); CGR replans and the bound solves on them."""
