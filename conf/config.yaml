@@ -6,7 +6,7 @@ defaults:
   - ground: estrack
   # mission load: common missions only (Mode 1) or with burst missions (Mode 2)
   - mode: common
-  # the scheduling algorithm: hicms, idms, icms, ncms, bts, cgr
+  # the scheduling algorithm: hicms, idms, icms, ncms, bts, cgr (cgr_station: beyond ION, docs/model.md)
   - algorithm: hicms
   # link, station and satellite faults drawn per episode (beyond the paper): none, light or heavy
   - faults: none
