@@ -292,7 +292,7 @@ def test_cgr_that_knows_the_stations_plans_without_those_down_now():
     run whole on those tables (the reference); it differs from CGR somewhere, and without faults it is CGR."""
     import dataclasses
 
-    from hicms.contact_graph import earliest_delivery, route_step
+    from hicms.env.routes import earliest_delivery, route_step
 
     cfg = compose(["scenario=k2", "algorithm=cgr_station", "faults=heavy", "env.check_actions=true"])
     env = env_from_config(cfg, batch_size=2, seed=3)

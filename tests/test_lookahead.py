@@ -16,6 +16,7 @@ from tiny_scenarios import (  # noqa: F401 (one_intra_op_thread: autouse fixture
 )
 
 from hicms.algorithms import agent_for
+from hicms.algorithms.cgr import CgrPolicy
 from hicms.config import compose
 from hicms.env.cms_env import env_for
 from hicms.env.faults import EpisodeFaults
@@ -146,3 +147,43 @@ def test_every_observation_reading_has_its_features():
     from hicms.env import structures
 
     assert tuple(structures.FEATURES) == OBSERVATIONS
+
+
+def test_the_route_row_shows_each_satellites_earliest_delivery_over_the_routes():
+    """``env.observation=route``: the slots to the earliest delivery of data a satellite holds, over CGR's
+    routes. Satellite 0 sees no station but its ISL reaches satellite 1, which sees the station in slot 1:
+    its delivery is 1 slot away (0.1 over 10 slots of survival) where its own next contact is never (T = 2
+    slots: 0.2); with the station down in slot 0 no delivery is due (as if it stayed down), and in slot 1,
+    the station up again, satellite 1 delivers now."""
+    plan = tiny_plan(2, visible=[[False, False, False], [False, True, False]], isl=[True, False])
+    env, td = tiny_env(plan, {"created": [], "origin": [], "cls": []}, observation="route")
+    lookahead, td_look = tiny_env(plan, {"created": [], "origin": [], "cls": []}, observation="lookahead")
+    assert td["cs", "observation"][0, 0, LOOKAHEAD, 0].item() == torch.tensor(0.1).item()
+    assert td_look["cs", "observation"][0, 0, LOOKAHEAD, 0].item() == torch.tensor(0.2).item()
+    # satellite 1 cannot wait for its own contact in slot 1: the env masks hold while its ISL is up, and the
+    # ISL leads to satellite 0, which sees no station (no delivery: 0.2)
+    assert td["ncs", "observation"][0, 0, LOOKAHEAD, 0].item() == torch.tensor(0.2).item()
+    calm = {"links": torch.zeros(2, 2, dtype=torch.bool), "safe": torch.zeros(2, 3, dtype=torch.bool)}
+    down = torch.tensor([[True], [False]])
+    env.script_faults([EpisodeFaults(calm["links"], down, calm["safe"], torch.zeros(2, 1, dtype=torch.bool))])
+    td = env.reset()
+    assert td["cs", "observation"][0, 0, LOOKAHEAD, 0].item() == torch.tensor(0.2).item()
+    td = env.step(CgrPolicy(env)(td))["next"]
+    assert td["ncs", "observation"][0, 0, LOOKAHEAD, 0].item() == 0.0
+
+
+def test_the_route_row_is_cgrs_earliest_delivery():
+    """On K = 2 without faults the row is the earliest-delivery program's slot less the current slot."""
+    from hicms.env.routes import earliest_delivery
+
+    overrides = ["scenario=k2", "time.n_slots=24", "algorithm.minibatch_slots=24", "env.observation=route"]
+    run = check_run(compose(overrides), "train")
+    env = env_for(run.plan, run.env, None, "cpu", 0, batch_size=1)
+    policy = agent_for(run.algorithm, env, 0).learner.policy
+    routes = earliest_delivery(env.tables, wait="idle")
+    td = env.reset()
+    for t in range(3):
+        expected = ((routes.slot[t] - t) / env.tables.max_survival).clamp(max=2.0)
+        for g, idx in env.group_index.items():
+            assert torch.allclose(td[g, "observation"][0, :, LOOKAHEAD, 0], expected[idx])
+        td = env.step(policy(td))["next"]

@@ -4,7 +4,7 @@ CGR, as in NASA/JPL's ION, knows the deterministic contact plan and sends each b
 delivers it earliest, if that is before the bundle expires. Here the contact plan is the env's own
 (``env.tables``: downlinks to the best visible station, ISLs and IDLs with their per-slot feasibility and
 rates) and the route search is a backward dynamic program over the time-expanded graph
-(``hicms.contact_graph.earliest_delivery``), vectorized over satellites, once per scenario: for every (slot,
+(``hicms.env.routes.earliest_delivery``), vectorized over satellites, once per scenario: for every (slot,
 satellite) the earliest slot at which data held there reaches a station, and the first step of that route.
 Each slot each satellite takes that first step, one choice as the env allows, and the env sends its queue over
 it in serving order.
@@ -42,8 +42,8 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
-from hicms.contact_graph import EarliestDelivery, earliest_delivery, route_step
 from hicms.env import structures
+from hicms.env.routes import EarliestDelivery, StationAwareRoutes, earliest_delivery, route_step
 
 
 class CgrPolicy(TensorDictModuleBase):
@@ -83,11 +83,7 @@ class CgrPolicy(TensorDictModuleBase):
         self.knows_stations = knows_stations and env.may_fault
         if self.knows_stations:
             self._station_up = lambda: env.station_up  # not a submodule: the env is not the policy's
-            self.register_buffer("sgl_visible", env.plan.sgl_visible.clone())  # [T, N, G]
-            self.register_buffer("nominal", tables.feasible.clone())  # [T, N, L + 2]
-            self._planned_for: torch.Tensor | None = None  # [B, G] stations up when the routes were planned
-            self._planned_from: torch.Tensor | None = None  # [B] the slot they were planned from
-            self._keys: torch.Tensor | None = None  # [B, T + 1, N] route keys of those plans
+            self._station_routes = StationAwareRoutes(tables, env.plan.sgl_visible, self.routes)
 
     def forward(self, tensordict: TensorDictBase, env=None) -> TensorDictBase:
         if env is not None:
@@ -115,33 +111,16 @@ class CgrPolicy(TensorDictModuleBase):
         )
         feasible[:, self.cs_index, :-1] = cs_mask[..., :-1].to(feasible.device)
         feasible[:, self.ncs_index, : ncs_mask.shape[-1] - 1] = ncs_mask[..., :-1].to(feasible.device)
-        nxt = self._station_keys(t) if self.knows_stations else self.routes.key[t + 1]  # [B, N]
+        if self.knows_stations:
+            up = self._station_up()[torch.arange(t.shape[0], device=t.device), t]  # [B, G]
+            nxt = self._station_routes.keys(t, up)[torch.arange(t.shape[0], device=t.device), t + 1]
+        else:
+            nxt = self.routes.key[t + 1]  # [B, N]
         _, choice = route_step(feasible, nxt, t[:, None], self.target, self.routes.span, "idle")
         tensordict.set(("cs", "action"), choice[:, self.cs_index].to(cs_mask.device))
         ncs = ncs_actions(choice[:, self.ncs_index], self.n_choices - 1)
         tensordict.set(("ncs", "action"), ncs.to(ncs_mask.device))
         return tensordict
-
-    def _station_keys(self, t: torch.Tensor) -> torch.Tensor:
-        """[B, N] route keys of slot t + 1 planned without the stations down now: the scenarios whose up
-        stations changed since their routes were planned, or that started again before the slot planned
-        from (a new episode), are planned again from slot t (a backward pass of the same dynamic program over
-        the slots left)."""
-        up = self._station_up()[torch.arange(t.shape[0], device=t.device), t]  # [B, G]
-        if self._planned_for is None or self._planned_for.shape != up.shape:
-            self._planned_for = torch.zeros_like(up)
-            self._planned_from = torch.full_like(t, self.n_slots)
-            self._keys = self.routes.key[None].repeat(up.shape[0], 1, 1)
-        changed = (up != self._planned_for).any(-1) | (t < self._planned_from)
-        for b in torch.nonzero(changed).flatten().tolist():
-            keys = self._keys[b]
-            feasible = self.nominal.clone()
-            feasible[..., 0] = (self.sgl_visible & up[b]).any(-1)
-            for s in range(self.n_slots - 1, int(t[b]) - 1, -1):
-                keys[s], _ = route_step(feasible[s], keys[s + 1], s, self.target, self.routes.span, "idle")
-            self._planned_for[b] = up[b]
-            self._planned_from[b] = t[b]
-        return self._keys[torch.arange(t.shape[0], device=t.device), t + 1]
 
 
 def ncs_actions(choice: torch.Tensor, hold: int) -> torch.Tensor:

@@ -30,7 +30,7 @@ from hicms.bound.program import (
     step_entries,
     valid_duals,
 )
-from hicms.contact_graph import one_intra_op_thread
+from hicms.env.routes import one_intra_op_thread
 from hicms.env.tables import StaticTables
 from hicms.missions import MissionClass
 

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 import torch
 
 from hicms.config import require
-from hicms.contact_graph import earliest_delivery
+from hicms.env.routes import earliest_delivery
 from hicms.env.tables import StaticTables
 from hicms.missions import MissionClass
 

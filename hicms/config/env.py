@@ -148,7 +148,7 @@ TMS_STATES = ("mean", "own_and_mean")
 REWARDS = ("individual", "team")
 RELAY_CREDITS = ("unconditional", "none", "same_slot", "store_forward")
 TMS_AUX_WHEN = ("always", "no_station")
-OBSERVATIONS = ("paper", "lookahead", "station_state")
+OBSERVATIONS = ("paper", "lookahead", "station_state", "route")
 
 
 @dataclass

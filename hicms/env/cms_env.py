@@ -31,6 +31,7 @@ from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, 
 from hicms.env import dynamics, structures
 from hicms.env.faults import EpisodeFaults, draw_faults, realize
 from hicms.env.observations import Observer
+from hicms.env.routes import StationAwareRoutes, earliest_delivery
 from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
@@ -116,6 +117,9 @@ class CmsEnv(EnvBase):
         self._scripted_faults: list[EpisodeFaults] | None = None
         self._links: LinkTables | None = None
         self._station_up: torch.Tensor | None = None  # [B, T, G] under faults: which stations are up
+        if setup.env.observation == "route":  # CGR's routes, planned again as the stations' state changes
+            self._routes = earliest_delivery(self.tables, wait="idle")
+            self._station_routes = StationAwareRoutes(self.tables, self.plan.sgl_visible, self._routes)
         self._scripted: list[dict[str, torch.Tensor]] | None = None
         self._state: TensorDict | None = None
         self._used: int | None = None  # the mission buffer's used-column bound (dynamics.used_width)
@@ -552,7 +556,9 @@ class CmsEnv(EnvBase):
         t = self._state["t"].clamp(max=self.plan.n_slots - 1)
         rate = self._at_slot(self.links.sgl_mean_rate_mbps, t)
         up = None if self._station_up is None else self._at_slot(self._station_up, t)
-        states = self.observer.joint_states(self.observer.feature_table(self._state, self.tables, rate, up))
+        ahead = self._slots_to_delivery(t, up) if self.features == structures.ROUTE_FEATURES else None
+        table = self.observer.feature_table(self._state, self.tables, rate, up, ahead)
+        states = self.observer.joint_states(table)
         out = TensorDict({}, batch_size=[b_size], device=self.device)
         self._masks = {}
         for g in GROUPS:
@@ -575,6 +581,18 @@ class CmsEnv(EnvBase):
             out[g] = TensorDict(group, batch_size=[b_size, n_g], device=self.device)
         out["metrics"] = self._metrics()
         return out
+
+    def _slots_to_delivery(self, t: torch.Tensor, up: torch.Tensor | None) -> torch.Tensor:
+        """[B, N] slots from t to the earliest delivery of data each satellite holds, over the nominal plan
+        without the stations down now (``hicms.env.routes.StationAwareRoutes``); T where none is due."""
+        rows = torch.arange(t.shape[0], device=t.device)
+        if up is None:
+            key = self._routes.key[t]
+        else:
+            key = self._station_routes.keys(t, up)[rows, t]
+        span = self._routes.span
+        never = self.plan.n_slots * span + span - 1
+        return torch.where(key >= never, self.plan.n_slots, key // span - t[:, None]).float()
 
     def _metrics(self) -> TensorDict:
         c = self._counters

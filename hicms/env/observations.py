@@ -53,6 +53,7 @@ class Observer:
         tables: StaticTables,
         sgl_mean_rate_mbps: torch.Tensor,
         station_up: torch.Tensor | None = None,
+        slots_to_delivery: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Per-satellite (B~, E~, Ce~, Rs~), normalised and clipped to [0, 2] (docs/model.md), feature-major
         [B, F, N + 1] with a zero column N for absent relays, each feature written in place into its row;
@@ -60,7 +61,7 @@ class Observer:
         ``env.observation=lookahead`` a fifth row holds the slots to the next station contact in the plan, in
         units of the longest survival (as Rs~); under ``station_state`` the slots to the plan's next contact
         with a station that is up in this slot (``station_up`` [B, G]; None: every station), as if a station
-        down now stayed down."""
+        down now stayed down; under ``route`` ``slots_to_delivery`` [B, N], the env's (CGR's routes)."""
         n = self.n_sats
         t = state["t"].clamp(max=tables.n_slots - 1)
         table = torch.zeros(state.batch_size[0], len(self.features), n + 1, device=t.device)
@@ -77,6 +78,8 @@ class Observer:
             if station_up is not None:
                 to_station = to_station.masked_fill(~station_up[:, None, :], tables.n_slots)
             torch.div(to_station.amin(-1), tables.max_survival, out=table[:, 4, :n])
+        elif self.features == structures.ROUTE_FEATURES:
+            torch.div(slots_to_delivery, tables.max_survival, out=table[:, 4, :n])
         return table.clamp_(0.0, 2.0)
 
     def joint_states(self, table: torch.Tensor) -> dict[str, dict[str, torch.Tensor]]:

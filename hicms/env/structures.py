@@ -18,11 +18,18 @@ OWN_DOMAIN_CHOICES = (
 BMS_ACTIONS = OWN_DOMAIN_CHOICES + 1  # and hold
 # each entity's features in an observation: the paper's B~, E~, Ce~ and Rs~ (docs/model.md); beyond the paper,
 # ``env.observation=lookahead`` adds the slots to the satellite's next station contact in the plan, and
-# ``env.observation=station_state`` the slots to its next contact with a station that is up now
+# ``env.observation=station_state`` the slots to its next contact with a station that is up now and
+# ``env.observation=route`` the slots to the earliest delivery of data it holds, over CGR's routes
 PAPER_FEATURES = ("storage", "energy", "sgl_rate", "remaining_survival")
 LOOKAHEAD_FEATURES = (*PAPER_FEATURES, "slots_to_contact")
 STATION_STATE_FEATURES = (*PAPER_FEATURES, "slots_to_up_station")
-FEATURES = {"paper": PAPER_FEATURES, "lookahead": LOOKAHEAD_FEATURES, "station_state": STATION_STATE_FEATURES}
+ROUTE_FEATURES = (*PAPER_FEATURES, "slots_to_delivery")
+FEATURES = {
+    "paper": PAPER_FEATURES,
+    "lookahead": LOOKAHEAD_FEATURES,
+    "station_state": STATION_STATE_FEATURES,
+    "route": ROUTE_FEATURES,
+}
 
 
 def with_hold(mask: torch.Tensor) -> torch.Tensor:

@@ -3,8 +3,9 @@
 Node (t, n) is satellite n during slot t. Its out-edges are the env's choices at that slot: the downlink (to
 the best visible station, ends the path), each feasible relay (an ISL or IDL to satellite m, arriving at
 (t + 1, m): a mission moves at most one hop per slot) and waiting (to (t + 1, n)). CGR (hicms.algorithms.cgr)
-routes on it and the upper bound (hicms.bound) prunes its arc form with it; both read the env's own
-StaticTables, so the graph is exactly the one the env steps on.
+routes on it, the upper bound (hicms.bound) prunes its arc form with it and ``env.observation=route`` shows
+its earliest deliveries; all read the env's own StaticTables, so the graph is exactly the one the env steps
+on.
 """
 
 from __future__ import annotations
@@ -95,3 +96,41 @@ def route_step(
         first = torch.where(feasible[..., :-1].any(-1), feasible[..., :-1].long().argmax(-1), n_choices - 1)
         arg = torch.where(best >= never, first, arg)
     return best, arg
+
+
+class StationAwareRoutes:
+    """Each scenario's earliest-delivery route keys over the nominal plan without the contacts of the stations
+    down now (as if they stayed down), planned again from the current slot whenever the stations up change or
+    a scenario starts again before the slot its routes were planned from (a new episode): what
+    ``algorithm=cgr_station`` routes on and ``env.observation=route`` shows. ISL and IDL faults stay unknown
+    (the nominal plan's links), as to CGR."""
+
+    def __init__(self, tables: StaticTables, sgl_visible: torch.Tensor, routes: EarliestDelivery):
+        self.nominal = tables.feasible  # [T, N, L + 2]
+        self.sgl_visible = sgl_visible  # [T, N, G]
+        self.target = tables.choice_target.clamp_min(0)
+        self.routes = routes
+        self.n_slots = tables.n_slots
+        self._planned_for: torch.Tensor | None = None  # [B, G] stations up when the routes were planned
+        self._planned_from: torch.Tensor | None = None  # [B] the slot they were planned from
+        self._keys: torch.Tensor | None = None  # [B, T + 1, N]
+
+    def keys(self, t: torch.Tensor, up: torch.Tensor) -> torch.Tensor:
+        """[B, T + 1, N] route keys valid from slot t [B] on, for the stations ``up`` [B, G] in slot t."""
+        if self._planned_for is None or self._planned_for.shape != up.shape:
+            self._planned_for = torch.zeros_like(up)
+            self._planned_from = torch.full_like(t, self.n_slots)
+            self._keys = self.routes.key[None].repeat(up.shape[0], 1, 1)
+        changed = (up != self._planned_for).any(-1) | (t < self._planned_from)
+        with one_intra_op_thread():
+            for b in torch.nonzero(changed).flatten().tolist():
+                keys, start = self._keys[b], int(t[b])
+                feasible = self.nominal[start:].clone()
+                feasible[..., 0] = (self.sgl_visible[start:] & up[b]).any(-1)
+                for s in range(self.n_slots - 1, start - 1, -1):
+                    keys[s], _ = route_step(
+                        feasible[s - start], keys[s + 1], s, self.target, self.routes.span, "idle"
+                    )
+                self._planned_for[b] = up[b]
+                self._planned_from[b] = t[b]
+        return self._keys
