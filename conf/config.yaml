@@ -133,7 +133,7 @@ env:
   # survival), lookahead (beyond the paper: also the slots to the satellite's next station contact in the
   # contact plan, which CGR plans on too; under faults the plan's, not the realized one: docs/model.md) or
   # station_state (beyond the paper: the slots to its next contact with a station that is up now) or route
-  # (beyond the paper: the slots to the earliest delivery of its data over CGR's routes, without the stations
+  # (beyond the paper: the slots to the earliest delivery of data held there over CGR's routes, without the stations
   # down now)
   observation: paper
 

@@ -1,7 +1,7 @@
 """The paper's actor and critic networks as TensorDictModules, one set of parameters per agent.
 
 Each network reads a joint state [..., n_agents, 4, E] (4 feature types x E entities: the satellite and its
-relays; a fifth feature type under ``env.observation=lookahead`` or ``station_state``, beyond the paper), passes each feature type
+relays; a fifth feature type under ``env.observation=lookahead``, ``station_state`` or ``route``, beyond the paper), passes each feature type
 through its own FC input layer, concatenates the outputs, applies one more FC layer (ReLU throughout) and ends
 in a linear head: logits for a masked softmax (actor) or a value (critic). Parameters are stacked over agents
 and applied in one batched matmul per layer, as TorchRL's ``MultiAgentMLP(share_params=False)`` does;

@@ -297,10 +297,11 @@ def test_cgr_that_knows_the_stations_plans_without_those_down_now():
     cfg = compose(["scenario=k2", "algorithm=cgr_station", "faults=heavy", "env.check_actions=true"])
     env = env_from_config(cfg, batch_size=2, seed=3)
     knowing, plain = CgrPolicy(env, knows_stations=True), CgrPolicy(env)
-    td = env.reset()
     differs = False
     with torch.no_grad():
-        for _ in range(env.plan.n_slots):
+        for slot in range(2 * env.plan.n_slots):  # two episodes: the second plans again from slot 0
+            if slot % env.plan.n_slots == 0:
+                td = env.reset()
             t = env.state["t"].clone()
             ours = knowing(td.clone())
             differs |= not torch.equal(ours["cs", "action"], plain(td.clone())["cs", "action"])
@@ -316,6 +317,10 @@ def test_cgr_that_knows_the_stations_plans_without_those_down_now():
                     mask, keys[int(t[b]) + 1], int(t[b]), knowing.target, knowing.routes.span, "idle"
                 )
                 assert torch.equal(ours["cs", "action"][b], choice[env.tables.cs_index])
+                ncs = torch.where(
+                    choice[env.tables.ncs_index] == mask.shape[-1] - 1, 5, choice[env.tables.ncs_index]
+                )
+                assert torch.equal(ours["ncs", "action"][b], ncs)
             td = env.step(ours)["next"]
     assert differs
     m = td["metrics"]

@@ -173,7 +173,8 @@ def test_the_route_row_shows_each_satellites_earliest_delivery_over_the_routes()
 
 
 def test_the_route_row_is_cgrs_earliest_delivery():
-    """On K = 2 without faults the row is the earliest-delivery program's slot less the current slot."""
+    """On K = 2 without faults the row is the earliest-delivery program's slot less the current slot, the plan's
+    length where none is due."""
     from hicms.env.routes import earliest_delivery
 
     overrides = ["scenario=k2", "time.n_slots=24", "algorithm.minibatch_slots=24", "env.observation=route"]
@@ -182,8 +183,11 @@ def test_the_route_row_is_cgrs_earliest_delivery():
     policy = agent_for(run.algorithm, env, 0).learner.policy
     routes = earliest_delivery(env.tables, wait="idle")
     td = env.reset()
-    for t in range(3):
-        expected = ((routes.slot[t] - t) / env.tables.max_survival).clamp(max=2.0)
+    n_slots = env.plan.n_slots
+    assert (routes.slot[:n_slots] >= n_slots).any()  # some satellite has no delivery due: the row shows T
+    for t in range(n_slots):
+        ahead = torch.where(routes.slot[t] >= n_slots, n_slots, routes.slot[t] - t)
+        expected = (ahead / env.tables.max_survival).clamp(max=2.0)
         for g, idx in env.group_index.items():
             assert torch.allclose(td[g, "observation"][0, :, LOOKAHEAD, 0], expected[idx])
         td = env.step(policy(td))["next"]

@@ -112,8 +112,8 @@ class CgrPolicy(TensorDictModuleBase):
         feasible[:, self.cs_index, :-1] = cs_mask[..., :-1].to(feasible.device)
         feasible[:, self.ncs_index, : ncs_mask.shape[-1] - 1] = ncs_mask[..., :-1].to(feasible.device)
         if self.knows_stations:
-            up = self._station_up()[torch.arange(t.shape[0], device=t.device), t]  # [B, G]
-            nxt = self._station_routes.keys(t, up)[torch.arange(t.shape[0], device=t.device), t + 1]
+            rows = torch.arange(t.shape[0], device=t.device)
+            nxt = self._station_routes.keys(t, self._station_up()[rows, t])[rows, t + 1]
         else:
             nxt = self.routes.key[t + 1]  # [B, N]
         _, choice = route_step(feasible, nxt, t[:, None], self.target, self.routes.span, "idle")

@@ -31,7 +31,7 @@ from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, 
 from hicms.env import dynamics, structures
 from hicms.env.faults import EpisodeFaults, draw_faults, realize
 from hicms.env.observations import Observer
-from hicms.env.routes import StationAwareRoutes, earliest_delivery
+from hicms.env.routes import StationAwareRoutes, delivery_slot, earliest_delivery, route_step
 from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
@@ -117,7 +117,8 @@ class CmsEnv(EnvBase):
         self._scripted_faults: list[EpisodeFaults] | None = None
         self._links: LinkTables | None = None
         self._station_up: torch.Tensor | None = None  # [B, T, G] under faults: which stations are up
-        if setup.env.observation == "route":  # CGR's routes, planned again as the stations' state changes
+        self._routes = self._station_routes = None  # env.observation=route: CGR's routes, as stations change
+        if setup.env.observation == "route":
             self._routes = earliest_delivery(self.tables, wait="idle")
             self._station_routes = StationAwareRoutes(self.tables, self.plan.sgl_visible, self._routes)
         self._scripted: list[dict[str, torch.Tensor]] | None = None
@@ -583,16 +584,19 @@ class CmsEnv(EnvBase):
         return out
 
     def _slots_to_delivery(self, t: torch.Tensor, up: torch.Tensor | None) -> torch.Tensor:
-        """[B, N] slots from t to the earliest delivery of data each satellite holds, over the nominal plan
-        without the stations down now (``hicms.env.routes.StationAwareRoutes``); T where none is due."""
+        """[B, N] slots from t to the earliest delivery of data held at each satellite: its first step over
+        the links up now (as CGR replans it) towards the routes of slot t + 1 over the nominal plan without
+        the stations down now (``hicms.env.routes.StationAwareRoutes``); T where none is due."""
         rows = torch.arange(t.shape[0], device=t.device)
         if up is None:
-            key = self._routes.key[t]
+            nxt = self._routes.key[t + 1]
         else:
-            key = self._station_routes.keys(t, up)[rows, t]
+            nxt = self._station_routes.keys(t, up)[rows, t + 1]
+        feasible = self._at_slot(self.links.feasible, t)
         span = self._routes.span
-        never = self.plan.n_slots * span + span - 1
-        return torch.where(key >= never, self.plan.n_slots, key // span - t[:, None]).float()
+        key, _ = route_step(feasible, nxt, t[:, None], self.tables.choice_target.clamp_min(0), span, "idle")
+        slot = delivery_slot(key, span, self.plan.n_slots)
+        return torch.where(slot >= self.plan.n_slots, self.plan.n_slots, slot - t[:, None]).float()
 
     def _metrics(self) -> TensorDict:
         c = self._counters

@@ -70,9 +70,15 @@ def _earliest_delivery(tables: StaticTables, wait: str) -> EarliestDelivery:
     choice = torch.full((t_slots, n_sats), n_choices - 1, dtype=torch.long, device=target.device)
     for t in range(t_slots - 1, -1, -1):
         key[t], choice[t] = route_step(tables.feasible[t], key[t + 1], t, target, span, wait)
-    slot = torch.where(key >= never, t_slots, key // span)
+    slot = delivery_slot(key, span, t_slots)
     hops = torch.where(key >= never, 0, key % span)
     return EarliestDelivery(slot=slot, hops=hops, choice=choice, key=key, span=span)
+
+
+def delivery_slot(key: torch.Tensor, span: int, n_slots: int) -> torch.Tensor:
+    """The slot a packed route key delivers in, ``n_slots`` where it never does."""
+    never = n_slots * span + span - 1
+    return torch.where(key >= never, n_slots, key // span)
 
 
 def route_step(
@@ -122,6 +128,8 @@ class StationAwareRoutes:
             self._planned_from = torch.full_like(t, self.n_slots)
             self._keys = self.routes.key[None].repeat(up.shape[0], 1, 1)
         changed = (up != self._planned_for).any(-1) | (t < self._planned_from)
+        if not changed.any():
+            return self._keys
         with one_intra_op_thread():
             for b in torch.nonzero(changed).flatten().tolist():
                 keys, start = self._keys[b], int(t[b])

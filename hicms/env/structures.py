@@ -19,7 +19,7 @@ BMS_ACTIONS = OWN_DOMAIN_CHOICES + 1  # and hold
 # each entity's features in an observation: the paper's B~, E~, Ce~ and Rs~ (docs/model.md); beyond the paper,
 # ``env.observation=lookahead`` adds the slots to the satellite's next station contact in the plan, and
 # ``env.observation=station_state`` the slots to its next contact with a station that is up now and
-# ``env.observation=route`` the slots to the earliest delivery of data it holds, over CGR's routes
+# ``env.observation=route`` the slots to the earliest delivery of data held there, over CGR's routes
 PAPER_FEATURES = ("storage", "energy", "sgl_rate", "remaining_survival")
 LOOKAHEAD_FEATURES = (*PAPER_FEATURES, "slots_to_contact")
 STATION_STATE_FEATURES = (*PAPER_FEATURES, "slots_to_up_station")

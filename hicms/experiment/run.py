@@ -25,6 +25,8 @@ from hicms.network.contact_plan import build_contact_plan
 from hicms.run_config import RunConfig, check_run, writable_folder
 
 BASELINES_LEARNED = ("idms", "icms")
+# the rule-based schedulers of the table: cgr_station, which knows the stations' state, equals CGR without faults
+PAPER_RULES = tuple(name for name in RULE_BASED if name != "cgr_station")
 
 
 def with_algorithm(name: str, overrides: list[str], config_dir: str | None) -> DictConfig:
@@ -68,7 +70,7 @@ def main_job(
                 rows.append(evaluate(other, plan=plan, out=out_root / name / "eval.json"))
             except CheckpointError as err:  # another run's policy is left out of this run's table
                 print(f"{name} left out of the table: {err}")
-    for name in RULE_BASED:
+    for name in PAPER_RULES:
         other = with_algorithm(name, extra, config_dir)
         rows.append(evaluate(other, plan=plan, out=out_root / name / "eval.json"))
     return rows, summary
