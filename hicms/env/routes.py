@@ -106,8 +106,9 @@ def route_step(
 
 class StationAwareRoutes:
     """Each scenario's earliest-delivery route keys over the nominal plan without the contacts of the stations
-    down now (as if they stayed down), planned again from the current slot whenever the stations up change or
-    a scenario starts again before the slot its routes were planned from (a new episode): what
+    down now (as if they stayed down), planned again whenever the stations up change or a scenario starts
+    again before the slot its routes were planned from (a new episode), the scenarios that need it in one
+    backward pass from the earliest of their current slots: what
     ``algorithm=cgr_station`` routes on and ``env.observation=route`` shows. ISL and IDL faults stay unknown
     (the nominal plan's links), as to CGR."""
 
@@ -130,15 +131,17 @@ class StationAwareRoutes:
         changed = (up != self._planned_for).any(-1) | (t < self._planned_from)
         if not changed.any():
             return self._keys
+        rows = torch.nonzero(changed).flatten()
+        start = int(t[rows].min())  # the changed scenarios planned together from the earliest of their slots
+        feasible = self.nominal[start:].expand(len(rows), *self.nominal[start:].shape).clone()
+        feasible[..., 0] = (self.sgl_visible[start:] & up[rows, None, None, :]).any(-1)
+        keys = self._keys[rows]
         with one_intra_op_thread():
-            for b in torch.nonzero(changed).flatten().tolist():
-                keys, start = self._keys[b], int(t[b])
-                feasible = self.nominal[start:].clone()
-                feasible[..., 0] = (self.sgl_visible[start:] & up[b]).any(-1)
-                for s in range(self.n_slots - 1, start - 1, -1):
-                    keys[s], _ = route_step(
-                        feasible[s - start], keys[s + 1], s, self.target, self.routes.span, "idle"
-                    )
-                self._planned_for[b] = up[b]
-                self._planned_from[b] = t[b]
+            for s in range(self.n_slots - 1, start - 1, -1):
+                keys[:, s], _ = route_step(
+                    feasible[:, s - start], keys[:, s + 1], s, self.target, self.routes.span, "idle"
+                )
+        self._keys[rows] = keys
+        self._planned_for[rows] = up[rows]
+        self._planned_from[rows] = start
         return self._keys
