@@ -1,0 +1,9 @@
+- scenario=k3
+- mode=common
+- faults.intensity=1
+- algorithm=hicms
+- seed=2
+- +experiment=faults
+- +variant=route
+- eval.episodes=5
+- train.resume=True
