@@ -187,6 +187,10 @@ bound:
   window_share: 0.0
   # arcs only: HiGHS's LP algorithm (ipx interior point, simplex, pdlp, choose)
   solver: ipx
+  # paths only: HiGHS's algorithm for the master LP each round: simplex (continues from the last basis) or ipx
+  # (interior point without crossover, from scratch: central duals, fewer and cheaper rounds where resources
+  # are scarce; docs/bound.md, "Limits")
+  master: simplex
   # paths only: stop column generation once certified bound - master objective <= this (missions)
   gap: 0.01
   # paths only: or once it is within this share of the bound (a certified early stop; 0 = off)

@@ -196,6 +196,18 @@ def test_a_relative_gap_stops_early_with_a_certified_bound(small_plan):
     assert exact - 1e-6 <= early["bound_completed"] <= early["objective"] / (1 - 0.05) + 1e-6
 
 
+def test_an_interior_point_master_certifies_the_same_relaxation(small_plan):
+    """``bound.master=ipx``: the master's duals come from an interior point without crossover; each
+    certificate is still a bound, and the converged bound lies within ``bound.gap`` of the exact optimum."""
+    env = env_from_config(compose([*SMALL, "mode=burst"]), plan=small_plan, batch_size=1, seed=1)
+    env.reset(seed=1)
+    exact = episode_bound(env, ARCS)["objective"]
+    central = episode_bound(env, replace(LP, master="ipx"))
+    assert central["status"].startswith("Optimal, converged")
+    assert exact - 1e-6 <= central["bound_completed"] <= exact + LP.gap + 1e-6
+    assert all(cert >= exact - 1e-6 for _, _, cert in central["rounds"])
+
+
 def test_link_prices_certify_where_downlinks_are_scarce():
     """Where downlinks are scarce (5 Mbps, storage ample) the first master's duals leave most missions a route
     around its priced links; the links' own prices bring the certificate far below the count of missions
@@ -226,6 +238,10 @@ def test_link_prices_certify_where_downlinks_are_scarce():
         assert result["status"].startswith("Optimal, converged")
         assert exact - 1e-6 <= result["bound_completed"] <= result["objective"] + LP.gap + 1e-6
     assert len(warm["rounds"]) < len(cold["rounds"])
+    # an interior-point master converges to the same optimum
+    central = episode_bound(env, replace(LP, master="ipx"))
+    assert central["status"].startswith("Optimal, converged")
+    assert exact - 1e-6 <= central["bound_completed"] <= central["objective"] + LP.gap + 1e-6
 
     env = env_from_config(compose([*SMALL, "mode=burst"]), plan=None, batch_size=1, seed=1)
     env.reset(seed=1)
@@ -328,6 +344,8 @@ def test_bad_bound_options_name_the_key():
         bound_config(compose(["bound.window_share=2"]))
     with pytest.raises(ConfigError, match=r"bound.smoothing=1.0: must lie in \[0, 1\)"):
         bound_config(compose(["bound.smoothing=1"]))
+    with pytest.raises(ConfigError, match=r"bound.master='ipm': must be one of \('simplex', 'ipx'\)"):
+        bound_config(compose(["bound.master=ipm"]))
     with pytest.raises(ConfigError, match=r"bound.rel_gap=-0.1: must lie in \[0, 1\)"):
         bound_config(compose(["bound.rel_gap=-0.1"]))
     with pytest.raises(ConfigError, match="bound.colour: unknown key"):

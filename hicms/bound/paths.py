@@ -283,7 +283,11 @@ def solve_paths(
     energy = b.program()  # supply and coupling rows with the energy columns only
     n_rows = energy.matrix.shape[0]
     h = highs_solver(cfg)
-    h.setOptionValue("solver", "simplex")
+    h.setOptionValue("solver", cfg.master)
+    if cfg.master == "ipx":
+        # without crossover its duals stay central in the optimal face, which prices scarce resources more
+        # evenly than a vertex's; every certificate is checked by pricing, whatever the duals' accuracy
+        h.setOptionValue("run_crossover", "off")
     pass_program(h, energy)
     lo, hi = energy.row_lo[sources.n_sources :], energy.row_hi[sources.n_sources :]
     pricing = Pricing(tables, sources, cp, energy, lo, hi)
@@ -321,8 +325,9 @@ def solve_paths(
             _add_routes(h, cp, tables, sources, supply, routes)
             in_master.append(routes.owner)
         h.run()
-        # after new columns the last basis stays primal feasible: continue from it with the primal simplex
-        h.setOptionValue("simplex_strategy", 4)
+        if cfg.master == "simplex":
+            # after new columns the last basis stays primal feasible: continue from it with the primal simplex
+            h.setOptionValue("simplex_strategy", 4)
         status = h.modelStatusToString(h.getModelStatus())
         sol = h.getSolution()
         if h.getModelStatus() != highspy.HighsModelStatus.kOptimal or not sol.dual_valid:

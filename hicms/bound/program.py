@@ -20,6 +20,7 @@ from hicms.missions import MissionClass
 
 METHODS = ("paths", "arcs")
 SOLVERS = ("ipx", "ipm", "simplex", "pdlp", "choose")
+MASTERS = ("simplex", "ipx")
 INF = highspy.kHighsInf
 
 
@@ -39,6 +40,7 @@ class BoundConfig:
     ilp: bool
     window_share: float
     solver: str
+    master: str
     gap: float
     rel_gap: float
     smoothing: float
@@ -55,6 +57,7 @@ class BoundConfig:
             0.0 <= self.window_share <= 1.0, f"{path}.window_share", self.window_share, "must lie in [0, 1]"
         )
         require(self.solver in SOLVERS, f"{path}.solver", self.solver, f"must be one of {SOLVERS}")
+        require(self.master in MASTERS, f"{path}.master", self.master, f"must be one of {MASTERS}")
         require(self.gap >= 0, f"{path}.gap", self.gap, "must be >= 0")
         require(0 <= self.rel_gap < 1, f"{path}.rel_gap", self.rel_gap, "must lie in [0, 1)")
         require(0 <= self.smoothing < 1, f"{path}.smoothing", self.smoothing, "must lie in [0, 1)")
