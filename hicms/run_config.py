@@ -213,6 +213,12 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
         bound=None,
         experiment=None,
     )
+    imitation = spec.a2c.imitation_episodes
+    if spec.learned and imitation % run.train.envs:
+        raise ConfigError(
+            f"algorithm.imitation_episodes={imitation}: episodes run in rounds of train.envs={run.train.envs}: "
+            f"give a multiple of {run.train.envs}"
+        )
     from hicms.bound import BoundConfig
     from hicms.experiment import ExperimentConfig, experiment_config
 

@@ -27,6 +27,9 @@ IDENTITY_DEFAULTS = {
     "algorithm.advantage": "td0",
     "algorithm.gae_lambda": 0.95,
     "algorithm.normalize_advantage": False,
+    "algorithm.imitate": "none",
+    "algorithm.imitation_episodes": 0,
+    "algorithm.imitation_epochs": 1,
 }
 
 

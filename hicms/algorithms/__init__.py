@@ -77,7 +77,13 @@ def algorithm_spec(cfg: Any) -> AlgorithmSpec:
             raise ConfigError(
                 f"algorithm.{key}={got!r}: algorithm={name} is {allowed} (conf/algorithm/{name}.yaml)"
             )
-    return AlgorithmSpec(name, want.kind, want.action_structure, want.rule, a2c_config(cfg))
+    a2c = a2c_config(cfg)
+    if a2c.imitate != "none" and (want.kind != "learned" or want.action_structure != "flat"):
+        raise ConfigError(
+            f"algorithm.imitate={a2c.imitate!r}: an expert's choices are actions of the flat structure, and "
+            f"algorithm={name} is not a learned algorithm of it (icms is)"
+        )
+    return AlgorithmSpec(name, want.kind, want.action_structure, want.rule, a2c)
 
 
 def a2c_config(cfg: Any):

@@ -35,6 +35,7 @@ from hicms.errors import HicmsError
 from hicms.models import make_actor, make_critic, make_policy
 
 ADVANTAGES = ("td0", "gae")
+EXPERTS = ("none", "cgr", "cgr_station")
 
 
 @dataclass
@@ -58,6 +59,9 @@ class A2CConfig:
     advantage: str
     gae_lambda: float
     normalize_advantage: bool
+    imitate: str
+    imitation_episodes: int
+    imitation_epochs: int
 
     def validate(self, path: str) -> None:
         require(0.0 <= self.gamma < 1.0, f"{path}.gamma", self.gamma, "must lie in [0, 1)")
@@ -78,6 +82,22 @@ class A2CConfig:
             require(0 < value <= 4096, f"{path}.{name}", value, "a layer width must lie in [1, 4096]")
         require(self.advantage in ADVANTAGES, f"{path}.advantage", self.advantage, f"one of {ADVANTAGES}")
         require(0.0 <= self.gae_lambda <= 1.0, f"{path}.gae_lambda", self.gae_lambda, "must lie in [0, 1]")
+        require(self.imitate in EXPERTS, f"{path}.imitate", self.imitate, f"must be one of {EXPERTS}")
+        require(
+            self.imitation_episodes >= 0,
+            f"{path}.imitation_episodes",
+            self.imitation_episodes,
+            "must be a count >= 0",
+        )
+        require(
+            self.imitation_epochs > 0, f"{path}.imitation_epochs", self.imitation_epochs, "must be a count > 0"
+        )
+        require(
+            (self.imitate == "none") == (self.imitation_episodes == 0),
+            f"{path}.imitation_episodes",
+            self.imitation_episodes,
+            f"must be > 0 with {path}.imitate={self.imitate!r} and 0 without an expert",
+        )
 
 
 def advantage_estimator(stage: Stage, cfg: A2CConfig, value_network: TensorDictModule) -> ValueEstimatorBase:
@@ -145,19 +165,27 @@ class StageLearner(torch.nn.Module):
         dist = self.actor.get_dist(batch)
         log_prob = dist.log_prob(batch.get(stage.action))
         actor_loss = (-(log_prob * advantage * weight).flatten(0, -2).sum(0) / count).sum()
+        # behaviour cloning: the cross-entropy of the batch's actions (an expert's) under the actor
+        imitation_loss = (-(log_prob * weight).flatten(0, -2).sum(0) / count).sum()
         entropy = (dist.entropy() * weight).flatten(0, -2).sum(0) / count
         value = self.critic(batch).get(stage.entry("state_value"))[..., 0]
         critic_loss = (0.5 * ((target - value) ** 2 * weight).flatten(0, -2).sum(0) / count).sum()
         return {
             "actor_loss": actor_loss,
+            "imitation_loss": imitation_loss,
             "critic_loss": critic_loss,
             "entropy": entropy.mean(),
             "advantage": mean_advantage,  # before any standardisation
         }
 
-    def update(self, batch: TensorDictBase) -> dict[str, float]:
+    def update(self, batch: TensorDictBase, imitate: bool = False) -> dict[str, float]:
+        """One step of the actor (A2C's policy gradient, or with ``imitate`` the cross-entropy of the batch's
+        actions) and of the critic (towards the value target of the policy that acted, in both cases)."""
         out = self.losses(batch)
-        loss = out["actor_loss"] - self.cfg.entropy_coef * out["entropy"] * self.stage.n_agents
+        if imitate:
+            loss = out["imitation_loss"]
+        else:
+            loss = out["actor_loss"] - self.cfg.entropy_coef * out["entropy"] * self.stage.n_agents
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(self.actor.parameters(), self.cfg.max_grad_norm)
@@ -209,7 +237,7 @@ class MultiStageA2C(torch.nn.Module):
         # collected windows whose decisions may still be paid a deferred relay credit
         self._pending: list[TensorDictBase] = []
 
-    def update(self, batch: TensorDictBase) -> dict[str, float]:
+    def update(self, batch: TensorDictBase, imitate: bool = False) -> dict[str, float]:
         """One A2C step per stage on each [B, T] window of transitions whose rewards are settled; returns the
         train/{group}/{stage}/... scalars of the last window stepped on (an empty dict if none was).
 
@@ -222,9 +250,14 @@ class MultiStageA2C(torch.nn.Module):
         survival) and T = 72 slots, one window late, under a policy one step newer than the one that acted.
         A window closing an episode is never left waiting, so a checkpoint (written at episode ends) holds no
         pending window.
+
+        With ``imitate`` the batch's actions are an expert's (``algorithm.imitate``): each actor takes
+        ``algorithm.imitation_epochs`` steps towards them on each window (behaviour cloning, supervised, so a
+        window may serve many steps) and each critic as many towards the expert's values, so A2C starts from
+        the expert's policy with a critic that knows it.
         """
         if all(lr.stage.credit is None for lr in self.learners.values()):
-            return self._step(batch)
+            return self._step(batch, imitate)
         self._pending.append(batch)
         ended = bool(batch.get(("next", "done"))[:, -1].all())
         lags = next(
@@ -234,7 +267,7 @@ class MultiStageA2C(torch.nn.Module):
         )
         logs: dict[str, float] = {}
         while self._pending and (ended or sum(w.shape[-1] for w in self._pending[1:]) >= lags):
-            logs = self._step(self._credited_first_window())
+            logs = self._step(self._credited_first_window(), imitate)
             self._pending.pop(0)
         return logs
 
@@ -253,12 +286,15 @@ class MultiStageA2C(torch.nn.Module):
             window.set(("next", *stage.reward), (reward + owed).clamp(-REWARD_CLIP, REWARD_CLIP))
         return window
 
-    def _step(self, batch: TensorDictBase) -> dict[str, float]:
-        """One A2C step per stage on a [B, T] window of transitions."""
+    def _step(self, batch: TensorDictBase, imitate: bool = False) -> dict[str, float]:
+        """One A2C (or imitation) step per stage on a [B, T] window of transitions."""
         logs = {}
+        phase = "imitate" if imitate else "train"
         for learner in self.learners.values():
-            for name, value in learner.update(batch).items():
-                logs[f"train/{learner.stage.group}/{learner.stage.name}/{name}"] = value
+            for _ in range(learner.cfg.imitation_epochs if imitate else 1):
+                stepped = learner.update(batch, imitate)
+            for name, value in stepped.items():
+                logs[f"{phase}/{learner.stage.group}/{learner.stage.name}/{name}"] = value
         return logs
 
     def optimizer_state(self) -> dict:

@@ -113,8 +113,11 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
     trim_csv_logs(csv_scalar_dir(run_dir, exp_name), log_rows)
     log = RunLog(make_logger(cfg, run_dir, exp_name=exp_name), log_rows)
 
-    remaining = rounds_total - rounds_done
     started = time.perf_counter()
+    imitation = []
+    if payload is None and run.algorithm.a2c.imitate != "none":  # a checkpoint is written after it
+        imitation = imitate(env, agent.learner, run, log)
+    remaining = rounds_total - rounds_done
     if remaining > 0:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)
@@ -182,9 +185,41 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
         "history": history,
         "eval": result,
     }
+    if run.algorithm.a2c.imitate != "none":
+        # the expert's episodes of this session (none when the run resumed after them)
+        summary["imitation"] = {"expert": run.algorithm.a2c.imitate, "episodes": imitation}
     write_json({k: v for k, v in summary.items() if k != "eval"}, run_dir / "train_summary.json")
     log.finish()
     return summary
+
+
+def imitate(env, learner, run: RunConfig, log: RunLog) -> list[dict]:
+    """Behaviour cloning before A2C (``algorithm.imitate``, beyond the paper): the expert drives the training
+    envs for ``algorithm.imitation_episodes`` episodes and the learner takes an imitation step on each window
+    they collect. Returns the expert's episodes (their final MCR and completions)."""
+    from hicms.algorithms.cgr import CgrPolicy
+
+    a2c = run.algorithm.a2c
+    expert = CgrPolicy(env, knows_stations=a2c.imitate == "cgr_station")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        collector = Collector(
+            env,
+            expert,
+            frames_per_batch=a2c.minibatch_slots * run.train.envs,
+            total_frames=a2c.imitation_episodes * env.plan.n_slots,
+        )
+    episodes: list[dict] = []
+    for step, batch in enumerate(collector):
+        for key, value in learner.update(batch, imitate=True).items():
+            log.log(key, value, step=step)
+        done = batch["next", "done"][..., 0]
+        for b, t in torch.nonzero(done).tolist():
+            final = batch["next", "metrics"][b, t]
+            episodes.append({"mcr": float(final["mcr"]), "completed": int(final["completed"])})
+            log.log("imitate/episode/mcr", episodes[-1]["mcr"], step=len(episodes) - 1)
+    collector.shutdown()
+    return episodes
 
 
 def _progress(run: RunConfig, total: int, done: int):

@@ -1,0 +1,97 @@
+"""Behaviour cloning before A2C (``algorithm.imitate``, beyond the paper): the actor learns the expert's
+choices, the options are checked, and a training run records the expert's episodes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from conftest import SMALL
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from hicms.algorithms.a2c import A2CConfig, MultiStageA2C
+from hicms.algorithms.cgr import CgrPolicy
+from hicms.config import ConfigError, compose, shipped
+from hicms.env import make_env
+from hicms.experiment.train import train
+from hicms.run_config import check_run
+
+FLAT = ["scenario=k2", "time.n_slots=24", "algorithm=icms", "env.action_structure=flat", "algorithm.minibatch_slots=6"]
+
+
+def agreement(learner: MultiStageA2C, expert: CgrPolicy, env, seed: int) -> float:
+    """Share of the decisions with more than one feasible action where the actor's most likely action is the
+    expert's, over one episode the expert drives."""
+    torch.manual_seed(seed)
+    with torch.no_grad():
+        rollout = env.rollout(env.plan.n_slots, expert)
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            mine = learner.policy(rollout.exclude(("cs", "action"), ("ncs", "action")).clone())
+    same, counted = 0, 0
+    for group in ("cs", "ncs"):
+        choice = rollout.get((group, "action_mask")).sum(-1) > 1
+        same += int(((mine.get((group, "action")) == rollout.get((group, "action"))) & choice).sum())
+        counted += int(choice.sum())
+    return same / counted
+
+
+def test_behaviour_cloning_learns_the_expert_s_choices():
+    """After imitation steps on the expert's episodes the actor's most likely action is the expert's on most
+    decisions with a choice, where the untrained actor agrees by chance."""
+    cfg = compose(FLAT)
+    env = make_env(cfg=cfg)
+    a2c = shipped(A2CConfig, "learner/a2c.yaml", key="algorithm", imitation_epochs=20)
+    torch.manual_seed(0)
+    learner = MultiStageA2C(env.stages(), a2c)
+    expert = CgrPolicy(env)
+    before = agreement(learner, expert, env, seed=99)
+    for episode in range(10):
+        torch.manual_seed(episode)
+        batch = env.rollout(env.plan.n_slots, expert)
+        logs = learner.update(batch, imitate=True)
+    assert any(key.startswith("imitate/") for key in logs)
+    after = agreement(learner, expert, env, seed=99)
+    assert before < 0.5 < 0.8 < after, (before, after)
+
+
+def test_a_run_imitates_then_trains_and_records_the_expert(tmp_path):
+    out = tmp_path / "run"
+    summary = train(
+        compose(
+            [
+                *SMALL,
+                "algorithm=icms",
+                "algorithm.episodes=2",
+                "algorithm.imitate=cgr",
+                "algorithm.imitation_episodes=4",
+                f"train.out_dir={out}",
+            ]
+        )
+    )
+    assert summary["episodes"] == 2  # the expert's episodes are not the learner's
+    written = json.loads((out / "train_summary.json").read_text())
+    assert written["imitation"]["expert"] == "cgr"
+    assert len(written["imitation"]["episodes"]) == 4
+    assert all(0 < e["mcr"] <= 1 for e in written["imitation"]["episodes"])
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["algorithm.imitate=oracle", "algorithm.imitation_episodes=4"], "algorithm.imitate='oracle'"),
+        (["algorithm.imitate=cgr"], r"algorithm.imitation_episodes=0: must be > 0 with"),
+        (["algorithm.imitation_episodes=4"], r"algorithm.imitation_episodes=4: must be > 0 with .* 0 without"),
+        (["algorithm.imitation_epochs=0"], r"algorithm.imitation_epochs=0: must be a count > 0"),
+        (["algorithm.imitate=cgr", "algorithm.imitation_episodes=3"], "imitation_episodes=3: .* multiple of 2"),
+    ],
+)
+def test_bad_imitation_options_name_the_key(overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        check_run(compose([*SMALL, "algorithm=icms", *overrides]), "train")
+
+
+def test_imitation_needs_the_flat_structure():
+    cfg = compose([*SMALL, "algorithm=hicms", "algorithm.imitate=cgr", "algorithm.imitation_episodes=2"])
+    with pytest.raises(ConfigError, match="algorithm.imitate='cgr': .* algorithm=hicms is not"):
+        check_run(cfg, "train")
