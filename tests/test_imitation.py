@@ -17,7 +17,13 @@ from hicms.env import make_env
 from hicms.experiment.train import train
 from hicms.run_config import check_run
 
-FLAT = ["scenario=k2", "time.n_slots=24", "algorithm=icms", "env.action_structure=flat", "algorithm.minibatch_slots=6"]
+FLAT = [
+    "scenario=k2",
+    "time.n_slots=24",
+    "algorithm=icms",
+    "env.action_structure=flat",
+    "algorithm.minibatch_slots=6",
+]
 
 
 def agreement(learner: MultiStageA2C, expert: CgrPolicy, env, seed: int) -> float:
@@ -81,9 +87,15 @@ def test_a_run_imitates_then_trains_and_records_the_expert(tmp_path):
     [
         (["algorithm.imitate=oracle", "algorithm.imitation_episodes=4"], "algorithm.imitate='oracle'"),
         (["algorithm.imitate=cgr"], r"algorithm.imitation_episodes=0: must be > 0 with"),
-        (["algorithm.imitation_episodes=4"], r"algorithm.imitation_episodes=4: must be > 0 with .* 0 without"),
+        (
+            ["algorithm.imitation_episodes=4"],
+            r"algorithm.imitation_episodes=4: must be > 0 with .* 0 without",
+        ),
         (["algorithm.imitation_epochs=0"], r"algorithm.imitation_epochs=0: must be a count > 0"),
-        (["algorithm.imitate=cgr", "algorithm.imitation_episodes=3"], "imitation_episodes=3: .* multiple of 2"),
+        (
+            ["algorithm.imitate=cgr", "algorithm.imitation_episodes=3"],
+            "imitation_episodes=3: .* multiple of 2",
+        ),
     ],
 )
 def test_bad_imitation_options_name_the_key(overrides, message):

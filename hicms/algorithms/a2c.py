@@ -90,7 +90,10 @@ class A2CConfig:
             "must be a count >= 0",
         )
         require(
-            self.imitation_epochs > 0, f"{path}.imitation_epochs", self.imitation_epochs, "must be a count > 0"
+            self.imitation_epochs > 0,
+            f"{path}.imitation_epochs",
+            self.imitation_epochs,
+            "must be a count > 0",
         )
         require(
             (self.imitate == "none") == (self.imitation_episodes == 0),
