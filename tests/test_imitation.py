@@ -107,3 +107,21 @@ def test_imitation_needs_the_flat_structure():
     cfg = compose([*SMALL, "algorithm=hicms", "algorithm.imitate=cgr", "algorithm.imitation_episodes=2"])
     with pytest.raises(ConfigError, match="algorithm.imitate='cgr': .* algorithm=hicms is not"):
         check_run(cfg, "train")
+
+
+def test_a_resumed_imitating_run_equals_the_uninterrupted_one(tmp_path, small_plan):
+    """The imitation phase runs once, before the first checkpoint: a run resumed after it does not repeat it
+    and ends with the parameters of the run that was never interrupted."""
+    expert = ["algorithm=icms", "algorithm.imitate=cgr", "algorithm.imitation_episodes=2"]
+    train(compose([*SMALL, *expert, "train.episodes=4", f"train.out_dir={tmp_path / 'a'}"]), plan=small_plan)
+    train(compose([*SMALL, *expert, "train.episodes=2", f"train.out_dir={tmp_path / 'b'}"]), plan=small_plan)
+    rest = compose(
+        [*SMALL, *expert, "train.episodes=4", "train.resume=true", f"train.out_dir={tmp_path / 'b'}"]
+    )
+    summary = train(rest, plan=small_plan)
+    assert summary["episodes"] == 4 and summary["imitation"]["episodes"] == []
+    a = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
+    b = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
+    assert a["history"] == b["history"]
+    for key in a["model"]:
+        assert torch.equal(a["model"][key], b["model"][key]), key
