@@ -32,7 +32,7 @@ hidden_width: 64
 share_params: false
 # beyond the paper: before A2C, behaviour cloning of an expert's actions for this many episodes (the actor
 # towards the expert's choices, the critic towards its values): none, cgr or cgr_station (flat action
-# structure only, where the expert's choices are the actor's actions; docs/model.md, "Imitation")
+# structure only, where the expert's choices are the actor's actions; docs/model.md, "Learning")
 imitate: none
 imitation_episodes: 0
 # steps of each actor and critic on each window of the expert's (supervised: a window may serve many)
