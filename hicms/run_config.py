@@ -51,13 +51,7 @@ class TrainConfig:
         require(self.envs > 0, f"{path}.envs", self.envs, "must be a positive count")
         if self.episodes is not None:
             require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be a positive count")
-            require(
-                self.episodes % self.envs == 0,
-                f"{path}.episodes",
-                self.episodes,
-                f"episodes run in rounds of train.envs={self.envs}: give a multiple of {self.envs} "
-                f"(e.g. {self.envs * max(1, round(self.episodes / self.envs))})",
-            )
+            require_rounds(self.episodes, f"{path}.episodes", self.envs)
         require(
             self.checkpoint_every > 0,
             f"{path}.checkpoint_every",
@@ -171,6 +165,17 @@ ROOT_KEYS = (
 )
 
 
+def require_rounds(episodes: int, key: str, envs: int) -> None:
+    """Episodes run in rounds of ``train.envs`` scenarios at once: a count that is not a multiple is refused."""
+    require(
+        episodes % envs == 0,
+        key,
+        episodes,
+        f"episodes run in rounds of train.envs={envs}: give a multiple of {envs} "
+        f"(e.g. {envs * max(1, round(episodes / envs))})",
+    )
+
+
 def section(cfg: Any, key: str) -> Any:
     """A section's plain value (interpolations resolved), with a named error where one cannot resolve."""
     try:
@@ -213,12 +218,8 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
         bound=None,
         experiment=None,
     )
-    imitation = spec.a2c.imitation_episodes
-    if spec.learned and imitation % run.train.envs:
-        raise ConfigError(
-            f"algorithm.imitation_episodes={imitation}: episodes run in rounds of train.envs={run.train.envs}: "
-            f"give a multiple of {run.train.envs}"
-        )
+    if spec.learned:
+        require_rounds(spec.a2c.imitation_episodes, "algorithm.imitation_episodes", run.train.envs)
     from hicms.bound import BoundConfig
     from hicms.experiment import ExperimentConfig, experiment_config
 

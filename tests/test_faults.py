@@ -297,6 +297,7 @@ def test_cgr_that_knows_the_stations_plans_without_those_down_now():
     cfg = compose(["scenario=k2", "algorithm=cgr_station", "faults=heavy", "env.check_actions=true"])
     env = env_from_config(cfg, batch_size=2, seed=3)
     knowing, plain = CgrPolicy(env, knows_stations=True), CgrPolicy(env)
+    target = env.tables.choice_target.clamp_min(0)
     differs = False
     with torch.no_grad():
         for slot in range(2 * env.plan.n_slots):  # two episodes: the second plans again from slot 0
@@ -314,7 +315,7 @@ def test_cgr_that_knows_the_stations_plans_without_those_down_now():
                 mask[env.tables.cs_index, :-1] = td["cs", "action_mask"][b, :, :-1]
                 mask[env.tables.ncs_index, :5] = td["ncs", "action_mask"][b, :, :-1]
                 _, choice = route_step(
-                    mask, keys[int(t[b]) + 1], int(t[b]), knowing.target, knowing.routes.span, "idle"
+                    mask, keys[int(t[b]) + 1], int(t[b]), target, knowing.routes.span, "idle"
                 )
                 assert torch.equal(ours["cs", "action"][b], choice[env.tables.cs_index])
                 ncs = torch.where(

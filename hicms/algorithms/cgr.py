@@ -43,7 +43,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
 from hicms.env import structures
-from hicms.env.routes import EarliestDelivery, StationAwareRoutes, earliest_delivery, route_step
+from hicms.env.routes import EarliestDelivery, StationAwareRoutes, earliest_delivery
 
 
 class CgrPolicy(TensorDictModuleBase):
@@ -70,7 +70,6 @@ class CgrPolicy(TensorDictModuleBase):
         self.replans = env.may_fault
         self.register_buffer("cs_index", tables.cs_index.clone())
         self.register_buffer("ncs_index", tables.ncs_index.clone())
-        self.register_buffer("target", tables.choice_target.clamp_min(0))
         self.n_sats, self.n_choices = tables.feasible.shape[1:]
         choice = self.routes.choice  # [T, N] flat choice
         hold = tables.n_relays + 1
@@ -81,9 +80,10 @@ class CgrPolicy(TensorDictModuleBase):
         self.n_slots = tables.n_slots
         # cgr_station: the routes of each scenario planned for the stations up when they last changed
         self.knows_stations = knows_stations and env.may_fault
+        # the replanner: it plans station-aware routes only when asked with the stations up
+        self._station_routes = StationAwareRoutes(tables, env.plan.sgl_visible, self.routes)
         if self.knows_stations:
             self._station_up = lambda: env.station_up  # not a submodule: the env is not the policy's
-            self._station_routes = StationAwareRoutes(tables, env.plan.sgl_visible, self.routes)
 
     def forward(self, tensordict: TensorDictBase, env=None) -> TensorDictBase:
         if env is not None:
@@ -111,12 +111,8 @@ class CgrPolicy(TensorDictModuleBase):
         )
         feasible[:, self.cs_index, :-1] = cs_mask[..., :-1].to(feasible.device)
         feasible[:, self.ncs_index, : ncs_mask.shape[-1] - 1] = ncs_mask[..., :-1].to(feasible.device)
-        if self.knows_stations:
-            rows = torch.arange(t.shape[0], device=t.device)
-            nxt = self._station_routes.keys(t, self._station_up()[rows, t])[rows, t + 1]
-        else:
-            nxt = self.routes.key[t + 1]  # [B, N]
-        _, choice = route_step(feasible, nxt, t[:, None], self.target, self.routes.span, "idle")
+        up = self._station_up()[torch.arange(t.shape[0], device=t.device), t] if self.knows_stations else None
+        _, choice = self._station_routes.first_step(feasible, t, up)
         tensordict.set(("cs", "action"), choice[:, self.cs_index].to(cs_mask.device))
         ncs = ncs_actions(choice[:, self.ncs_index], self.n_choices - 1)
         tensordict.set(("ncs", "action"), ncs.to(ncs_mask.device))

@@ -31,7 +31,7 @@ from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, 
 from hicms.env import dynamics, structures
 from hicms.env.faults import EpisodeFaults, draw_faults, realize
 from hicms.env.observations import Observer
-from hicms.env.routes import StationAwareRoutes, delivery_slot, earliest_delivery, route_step
+from hicms.env.routes import StationAwareRoutes, delivery_slot, earliest_delivery
 from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
 from hicms.missions import draw_missions, mission_classes, order_pool
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
@@ -587,15 +587,8 @@ class CmsEnv(EnvBase):
         """[B, N] slots from t to the earliest delivery of data held at each satellite: its first step over
         the links up now (as CGR replans it) towards the routes of slot t + 1 over the nominal plan without
         the stations down now (``hicms.env.routes.StationAwareRoutes``); T where none is due."""
-        rows = torch.arange(t.shape[0], device=t.device)
-        if up is None:
-            nxt = self._routes.key[t + 1]
-        else:
-            nxt = self._station_routes.keys(t, up)[rows, t + 1]
-        feasible = self._at_slot(self.links.feasible, t)
-        span = self._routes.span
-        key, _ = route_step(feasible, nxt, t[:, None], self.tables.choice_target.clamp_min(0), span, "idle")
-        slot = delivery_slot(key, span, self.plan.n_slots)
+        key, _ = self._station_routes.first_step(self._at_slot(self.links.feasible, t), t, up)
+        slot = delivery_slot(key, self._routes.span, self.plan.n_slots)
         return torch.where(slot >= self.plan.n_slots, self.plan.n_slots, slot - t[:, None]).float()
 
     def _metrics(self) -> TensorDict:

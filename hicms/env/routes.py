@@ -145,3 +145,16 @@ class StationAwareRoutes:
         self._planned_for[rows] = up[rows]
         self._planned_from[rows] = start
         return self._keys
+
+    def first_step(
+        self, feasible: torch.Tensor, t: torch.Tensor, up: torch.Tensor | None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Each satellite's packed route key and first choice [B, N] from the links ``feasible`` [B, N, L + 2]
+        up in slot t [B], towards the routes of slot t + 1: without the stations down now where ``up`` [B, G]
+        is given, the nominal routes where it is None (CGR replanning as ION does)."""
+        if up is None:
+            nxt = self.routes.key[t + 1]
+        else:
+            rows = torch.arange(t.shape[0], device=t.device)
+            nxt = self.keys(t, up)[rows, t + 1]
+        return route_step(feasible, nxt, t[:, None], self.target, self.routes.span, "idle")

@@ -95,8 +95,6 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
     learner = agent.learner
     identity = run_identity(cfg)
     rounds_total = run.train.rounds
-    slots = plan.n_slots
-    minibatch = run.algorithm.a2c.minibatch_slots
 
     ckpt_path = run_dir / CHECKPOINT
     rounds_done, updates, history, trained_s, log_rows = 0, 0, [], 0.0, {}
@@ -119,14 +117,7 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
         imitation = imitate(env, agent.learner, run, log)
     remaining = rounds_total - rounds_done
     if remaining > 0:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", FutureWarning)
-            collector = Collector(
-                env,
-                agent.policy,
-                frames_per_batch=minibatch * n_envs,
-                total_frames=remaining * slots * n_envs,
-            )
+        collector = window_collector(env, agent.policy, run, remaining * n_envs)
         bar = _progress(run, rounds_total * n_envs, rounds_done * n_envs)
         for batch in collector:
             logs = learner.update(batch)
@@ -201,14 +192,7 @@ def imitate(env, learner, run: RunConfig, log: RunLog) -> list[dict]:
 
     a2c = run.algorithm.a2c
     expert = CgrPolicy(env, knows_stations=a2c.imitate == "cgr_station")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
-        collector = Collector(
-            env,
-            expert,
-            frames_per_batch=a2c.minibatch_slots * run.train.envs,
-            total_frames=a2c.imitation_episodes * env.plan.n_slots,
-        )
+    collector = window_collector(env, expert, run, a2c.imitation_episodes)
     episodes: list[dict] = []
     for step, batch in enumerate(collector):
         for key, value in learner.update(batch, imitate=True).items():
@@ -220,6 +204,19 @@ def imitate(env, learner, run: RunConfig, log: RunLog) -> list[dict]:
             log.log("imitate/episode/mcr", episodes[-1]["mcr"], step=len(episodes) - 1)
     collector.shutdown()
     return episodes
+
+
+def window_collector(env, policy, run: RunConfig, episodes: int) -> Collector:
+    """A collector of ``episodes`` episodes over the ``train.envs`` training envs, one batch per window of
+    ``algorithm.minibatch_slots`` slots: each batch is one learner update."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        return Collector(
+            env,
+            policy,
+            frames_per_batch=run.algorithm.a2c.minibatch_slots * run.train.envs,
+            total_frames=episodes * env.plan.n_slots,
+        )
 
 
 def _progress(run: RunConfig, total: int, done: int):
