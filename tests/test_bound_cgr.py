@@ -215,18 +215,7 @@ def test_link_prices_certify_where_downlinks_are_scarce():
     fewer rounds. Where links do not bind the warm start gives up within ``ABANDON_AFTER`` steps."""
     from hicms.bound.paths import ABANDON_AFTER
 
-    scarce = [
-        *SMALL,
-        "time.n_slots=12",
-        "sgl.fixed_rate_mbps=5",
-        "resources.ncs_storage_gbit=100",
-        "resources.cs_storage_gbit=100",
-        "scenario.domains.D1.missions.common_total=200",
-        "scenario.domains.D2.missions.common_total=100",
-    ]
-    cfg = compose(scarce)
-    env = env_from_config(cfg, plan=build_contact_plan(plan_config(cfg)), batch_size=1, seed=0)
-    env.reset(seed=0)
+    env = scarce_downlinks()
     exact = episode_bound(env, ARCS)["objective"]
     cold = episode_bound(env, replace(LP, link_price_steps=0))
     warm = episode_bound(env, replace(LP, link_price_steps=100))
@@ -247,6 +236,106 @@ def test_link_prices_certify_where_downlinks_are_scarce():
     env.reset(seed=1)
     loose = episode_bound(env, replace(LP, link_price_steps=100))
     assert len(loose["link_price_steps"]) <= ABANDON_AFTER
+
+
+def residual_start(env, passes: int):
+    """Residual routing on the env's episode, with the sources and tables it routed."""
+    from hicms.bound.paths import fastest_costs, residual_routes
+    from hicms.bound.program import INF, ProgramBuilder, add_coupling, mission_sources
+
+    tables = env.episode_tables(0)
+    t_slots, n_sats = tables.feasible.shape[:2]
+    sources = mission_sources(episode_missions(env.missions, 0, t_slots), env.classes, t_slots, n_sats)
+    b = ProgramBuilder()
+    b.add_rows(-INF, sources.count, sources.n_sources)
+    cp = add_coupling(b, tables, initial_battery_j(env))
+    routes, flows = residual_routes(tables, sources, fastest_costs(cp, tables, b.n_rows), passes)
+    return tables, sources, routes, flows
+
+
+@pytest.mark.parametrize("name", ["downlink_capacity", "storage"])
+def test_residual_routing_books_the_hand_computed_optimum(name):
+    """downlink_capacity: the first pass books 2 missions over slot 1's downlink, the second finds it full
+    and books 2 more over slot 2's, the third finds no room before the deadline: 4. storage: satellite 1
+    holds 1 Gbit, one mission per slot start: 1 + 1. The master starts at the optimum and stops at once."""
+    plan, scripted, edits, optimum = hand_case(name)
+    env, _ = tiny_env(plan, scripted, **edits)
+    _, _, routes, flows = residual_start(env, passes=3)
+    assert flows == pytest.approx([optimum / 2, optimum / 2], abs=1e-9)  # one route a pass
+    assert routes.t[routes.c == 0].tolist() == [1, 2]  # the second downlinks a slot later
+    one_pass = residual_start(env, passes=1)[3]
+    assert one_pass.sum() == pytest.approx(optimum / 2, abs=1e-9)
+    started = episode_bound(env, replace(LP, residual_passes=3))
+    assert started["residual_booked"] == pytest.approx(optimum, abs=1e-9)
+    assert started["bound_completed"] == pytest.approx(optimum, abs=1e-6)
+    assert len(started["rounds"]) == 1
+
+
+def scarce_downlinks():
+    """12 slots of the small scenario, downlinks at 5 Mbps, storage ample: downlink time binds."""
+    cfg = compose(
+        [
+            *SMALL,
+            "time.n_slots=12",
+            "sgl.fixed_rate_mbps=5",
+            "resources.ncs_storage_gbit=100",
+            "resources.cs_storage_gbit=100",
+            "scenario.domains.D1.missions.common_total=200",
+            "scenario.domains.D2.missions.common_total=100",
+        ]
+    )
+    env = env_from_config(cfg, plan=build_contact_plan(plan_config(cfg)), batch_size=1, seed=0)
+    env.reset(seed=0)
+    return env
+
+
+def test_residual_routes_are_routes_within_links_and_storage():
+    """Each booked route starts at its source, moves one feasible step per slot and downlinks before the
+    deadline; the sources' supplies, each sender's slot (eq. Link) and each satellite's storage (eq.
+    Storage) hold what is booked on them; several passes book more than one where links bind."""
+    env = scarce_downlinks()
+    tables, sources, routes, flows = residual_start(env, passes=6)
+    target = tables.choice_target.numpy()
+    feasible, wait = tables.feasible.numpy(), tables.n_relays + 1
+    volume = sources.g_volume[sources.group[routes.owner]]
+    for r in range(routes.n_routes):
+        k = np.nonzero(routes.route == r)[0]
+        t, n, c = routes.t[k], routes.n[k], routes.c[k]
+        src = routes.owner[r]
+        assert t[0] == sources.g_created[sources.group[src]] and n[0] == sources.origin[src]
+        assert np.array_equal(t, np.arange(t[0], t[0] + k.size))
+        assert c[-1] == 0 and (c[:-1] != 0).all() and t[-1] < sources.g_deadline[sources.group[src]]
+        sent = c != wait
+        assert feasible[t[sent], n[sent], c[sent]].all()
+        moved = np.where(c[:-1] == wait, n[:-1], target[n[:-1], c[:-1]])
+        assert np.array_equal(moved, n[1:])
+    assert (
+        np.bincount(routes.owner, weights=flows, minlength=sources.n_sources) <= sources.count + 1e-9
+    ).all()
+    t_slots, n_sats = tables.feasible.shape[:2]
+    cell = routes.t * n_sats + routes.n
+    sent = routes.c != wait
+    cap = tables.rate_mbps.numpy()[routes.t, routes.n, routes.c] * tables.slot_s / 1e3
+    share = np.bincount(
+        cell[sent], weights=(flows * volume)[routes.route[sent]] / cap[sent], minlength=t_slots * n_sats
+    )
+    assert share.max() <= 1 + 1e-9 and share.max() > 0.99  # a link is full
+    held = np.bincount(cell, weights=(flows * volume)[routes.route], minlength=t_slots * n_sats)
+    assert (held <= np.tile(tables.storage_max.numpy(), t_slots) + 1e-9).all()
+    assert residual_start(env, passes=1)[3].sum() < flows.sum()
+
+
+def test_a_residual_start_certifies_the_same_relaxation_in_fewer_rounds():
+    env = scarce_downlinks()
+    exact = episode_bound(env, ARCS)["objective"]
+    cold = episode_bound(env, LP)
+    started = episode_bound(env, replace(LP, residual_passes=6))
+    for result in (cold, started):
+        assert result["status"].startswith("Optimal, converged")
+        assert exact - 1e-6 <= result["bound_completed"] <= result["objective"] + LP.gap + 1e-6
+    assert all(cert >= exact - 1e-6 for _, _, cert in started["rounds"])
+    assert started["rounds"][0][1] > cold["rounds"][0][1]  # the first master carries more
+    assert len(started["rounds"]) < len(cold["rounds"])
 
 
 def test_a_route_s_value_is_the_one_its_pricing_found(small_plan):
@@ -346,6 +435,8 @@ def test_bad_bound_options_name_the_key():
         bound_config(compose(["bound.smoothing=1"]))
     with pytest.raises(ConfigError, match=r"bound.master='ipm': must be one of \('simplex', 'ipx'\)"):
         bound_config(compose(["bound.master=ipm"]))
+    with pytest.raises(ConfigError, match=r"bound.residual_passes=-1: must be a count >= 0"):
+        bound_config(compose(["bound.residual_passes=-1"]))
     with pytest.raises(ConfigError, match=r"bound.rel_gap=-0.1: must lie in \[0, 1\)"):
         bound_config(compose(["bound.rel_gap=-0.1"]))
     with pytest.raises(ConfigError, match="bound.colour: unknown key"):

@@ -54,6 +54,16 @@ def step_costs(cp: Coupling, tables: StaticTables, y: np.ndarray) -> StepCosts:
     return StepCosts(torch.from_numpy(out))
 
 
+def fastest_costs(cp: Coupling, tables: StaticTables, n_rows: int) -> StepCosts:
+    """Step prices under which the best route takes the fewest slots, then the fewest hops (a tiny price per
+    slot held and per mission received; no certificate uses them): the master's first routes."""
+    t_slots, n_sats = tables.feasible.shape[:2]
+    eps = np.zeros(n_rows)
+    eps[cp.start : cp.start + t_slots * n_sats] = 1e-6
+    eps[cp.accept : cp.accept + t_slots * n_sats] = 1e-9
+    return step_costs(cp, tables, eps)
+
+
 def price_routes(
     tables: StaticTables, sources: Sources, costs: StepCosts
 ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -267,6 +277,94 @@ def link_prices(
 ABANDON_AFTER = 25
 
 
+def residual_routes(
+    tables: StaticTables, sources: Sources, fastest: StepCosts, passes: int
+) -> tuple[Routes, np.ndarray]:
+    """A primal start where links or storage are scarce (``bound.residual_passes``): the sources routed in
+    creation order, each on what the routes before it leave of each sender's slot (eq. Link) and of each
+    satellite's storage (eq. Storage), as CGR books a contact's residual volume. The sources of one creation
+    slot are priced together by the pricing program (fewest slots, then fewest hops: ``fastest``) over the
+    steps with room for a share of a mission, then booked one by one, each taking as much of its supply as
+    its route has room for (missions are fractional in the relaxation); what does not fit is priced again
+    on what is left, up to ``passes`` times. Energy is not booked: the master decides what the routes carry.
+    Returns the routes and the missions booked on each, a point of the relaxation without its energy rows."""
+    t_slots, n_sats, n_choice = tables.feasible.shape
+    wait = n_choice - 1
+    cap = as_numpy(tables.rate_mbps) * tables.slot_s / 1e3  # Gbit a sender moves in its whole slot
+    share_left = np.ones((t_slots, n_sats))  # eq. Link: the share of each sender's slot still free
+    storage_left = np.tile(as_numpy(tables.storage_max).astype(np.float64), (t_slots, 1))
+    remaining = sources.count.copy()
+    created = sources.g_created[sources.group]
+    order = np.argsort(created, kind="stable")
+    cuts = np.searchsorted(created[order], np.arange(t_slots + 1))
+    kept: list[Routes] = []
+    flows: list[float] = []
+    per_gbit = fastest.per_gbit.clone()
+    for slot in range(t_slots):
+        for _ in range(passes):
+            todo = order[cuts[slot] : cuts[slot + 1]]
+            todo = todo[remaining[todo] >= MIN_SHARE]
+            if todo.size == 0:
+                break
+            sub = _sources_subset(sources, todo)
+            # a step is open where the sender's slot and storage have room for a share of a mission
+            least = MIN_SHARE * float(sub.g_volume.min())
+            room = (share_left[slot:, :, None] * cap[slot:] >= least) & (
+                storage_left[slot:, :, None] >= least
+            )
+            room[..., wait] = storage_left[slot:] >= least
+            per_gbit[slot:] = torch.where(torch.from_numpy(room), fastest.per_gbit[slot:], math.inf)
+            values, choice = price_routes(tables, sub, StepCosts(per_gbit))
+            found = np.nonzero(values.numpy() > 0.5)[0]
+            if found.size == 0:
+                break
+            routes = trace_routes(tables, sub, found, choice)
+            routes.owner = todo[routes.owner]
+            booked = []
+            order_steps = np.argsort(routes.route, kind="stable")
+            by_route = np.split(order_steps, np.cumsum(np.bincount(routes.route))[:-1])
+            for r, k in enumerate(by_route):
+                src = routes.owner[r]
+                volume = sources.g_volume[sources.group[src]]
+                t, n, c = routes.t[k], routes.n[k], routes.c[k]
+                sent = c != wait  # every send, the downlink included, takes a share of the sender's slot
+                need = volume / cap[t[sent], n[sent], c[sent]]
+                fits = min(
+                    float((share_left[t[sent], n[sent]] / need).min()),
+                    float(storage_left[t, n].min()) / volume,
+                )
+                take = min(remaining[src], fits)
+                if take < MIN_SHARE:
+                    continue
+                share_left[t[sent], n[sent]] -= take * need
+                storage_left[t, n] -= take * volume
+                remaining[src] -= take
+                booked.append(r)
+                flows.append(take)
+            if not booked:
+                break
+            kept.append(routes.subset(np.asarray(booked, dtype=np.int64)))
+    return (Routes.joined(kept) if kept else Routes.none()), np.asarray(flows)
+
+
+# the least share of a mission residual routing books (the relaxation's missions are fractional)
+MIN_SHARE = 0.05
+
+
+def _sources_subset(sources: Sources, chosen: np.ndarray) -> Sources:
+    """The sources ``chosen``, with only their groups."""
+    groups, local = np.unique(sources.group[chosen], return_inverse=True)
+    return Sources(
+        group=local,
+        origin=sources.origin[chosen],
+        count=sources.count[chosen],
+        g_cls=sources.g_cls[groups],
+        g_created=sources.g_created[groups],
+        g_deadline=sources.g_deadline[groups],
+        g_volume=sources.g_volume[groups],
+    )
+
+
 def solve_paths(
     tables: StaticTables,
     classes: list[MissionClass],
@@ -293,13 +391,17 @@ def solve_paths(
     pricing = Pricing(tables, sources, cp, energy, lo, hi)
     in_master: list[np.ndarray] = []
     known: set[bytes] = set()
-    # first routes: fewest slots, then fewest hops (a tiny price per step; the bound never uses it)
-    eps = np.zeros(n_rows)
-    eps[cp.start : cp.start + t_slots * n_sats] = 1e-6
-    eps[cp.accept : cp.accept + t_slots * n_sats] = 1e-9
-    values, choice = price_routes(tables, sources, step_costs(cp, tables, eps))
+    t0 = time.perf_counter()
+    fastest = fastest_costs(cp, tables, n_rows)
+    values, choice = price_routes(tables, sources, fastest)
     picked = np.nonzero(values.numpy() > 0.5)[0]
     routes = trace_routes(tables, sources, picked, choice)
+    booked = 0.0
+    if cfg.residual_passes:
+        residual, flows = residual_routes(tables, sources, fastest, cfg.residual_passes)
+        routes, booked = Routes.joined([routes, residual]), float(flows.sum())
+        if cfg.log:
+            print(f"residual routes: {residual.n_routes} routes carry {booked:.1f} missions")
     # the certificate at y = 0: every mission that has a route at all
     bound, objective, status = float(sources.count[picked].sum()), 0.0, "not solved"
     history = []
@@ -317,7 +419,6 @@ def solve_paths(
     centre: np.ndarray | None = None
     centre_bound = math.inf
     link_history: list[float] = []
-    t0 = time.perf_counter()
     converged = False
     for round_ in range(cfg.max_rounds + 1):
         routes = routes.new_ones(known)
@@ -386,6 +487,7 @@ def solve_paths(
             "n_routes": int(owner.shape[0]),
             "rounds": [list(r) for r in history],
             "link_price_steps": link_history,
+            "residual_booked": booked,
             "n_rows": n_rows,
         },
     )

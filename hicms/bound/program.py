@@ -45,6 +45,7 @@ class BoundConfig:
     rel_gap: float
     smoothing: float
     link_price_steps: int
+    residual_passes: int
     max_rounds: int
     time_limit_s: float
     mip_rel_gap: float
@@ -66,6 +67,12 @@ class BoundConfig:
             f"{path}.link_price_steps",
             self.link_price_steps,
             "must be a count >= 0 (0 = no warm start)",
+        )
+        require(
+            self.residual_passes >= 0,
+            f"{path}.residual_passes",
+            self.residual_passes,
+            "must be a count >= 0 (0 = the first routes only)",
         )
         require(self.max_rounds > 0, f"{path}.max_rounds", self.max_rounds, "must be a positive count")
         require(self.time_limit_s > 0, f"{path}.time_limit_s", self.time_limit_s, "must be > 0")
