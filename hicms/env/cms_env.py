@@ -29,11 +29,12 @@ from torchrl.envs import EnvBase
 
 from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, integer_key, plan_config
 from hicms.env import dynamics, structures
-from hicms.env.faults import EpisodeFaults, draw_faults, realize
+from hicms.env.episodes import EpisodeDraws, MissionBatch, stack_pools
+from hicms.env.faults import EpisodeFaults, realize
 from hicms.env.observations import Observer
 from hicms.env.routes import StationAwareRoutes, delivery_slot, earliest_delivery
 from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
-from hicms.missions import draw_missions, mission_classes, order_pool
+from hicms.missions import mission_classes
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 
 GROUPS = ("cs", "ncs")
@@ -108,20 +109,25 @@ class CmsEnv(EnvBase):
         self._deferred_credit = self._relay_credit == "store_forward"
         self.group_index = {"cs": self.tables.cs_index, "ncs": self.tables.ncs_index}
         self.group_map = {g: [f"{g}_{int(i)}" for i in idx] for g, idx in self.group_index.items()}
-        self._seeds = torch.arange(self.batch_size[0], dtype=torch.long)
-        self._pools: list[dict[str, torch.Tensor] | None] = [None] * self.batch_size[0]
         # faults (beyond the paper): each episode's realized links, [B, T, ...]; None: the plan happens as
         # planned, and the step reads the plan's tables
         self.faults = setup.faults if setup.faults.active else None
-        self._episode_faults: list[EpisodeFaults | None] = [None] * self.batch_size[0]
-        self._scripted_faults: list[EpisodeFaults] | None = None
+        self.draws = EpisodeDraws(
+            self.batch_size[0],
+            self.plan,
+            self.classes,
+            [dom.constellation.n_sats for dom in domains],
+            setup.missions.generation == "exact",
+            self.faults,
+            self.device,
+        )
+        self._batch: MissionBatch | None = None
         self._links: LinkTables | None = None
         self._station_up: torch.Tensor | None = None  # [B, T, G] under faults: which stations are up
         self._routes = self._station_routes = None  # env.observation=route: CGR's routes, as stations change
         if setup.env.observation == "route":
             self._routes = earliest_delivery(self.tables, wait="idle")
             self._station_routes = StationAwareRoutes(self.tables, self.plan.sgl_visible, self._routes)
-        self._scripted: list[dict[str, torch.Tensor]] | None = None
         self._state: TensorDict | None = None
         self._used: int | None = None  # the mission buffer's used-column bound (dynamics.used_width)
         self._make_specs()
@@ -208,104 +214,20 @@ class CmsEnv(EnvBase):
         slots later (dynamics.store_forward_credit)."""
         return max(self.tables.max_survival - 1, 1)
 
-    # ----------------------------------------------------------------- seeding and missions
+    # ----------------------------------------------------------------- seeding, missions and faults
     def _set_seed(self, seed: int | None) -> None:
-        base = 0 if seed is None else int(seed)
-        self._seeds = base + torch.arange(self.batch_size[0], dtype=torch.long)
+        self.draws.set_seed(seed)
 
     def script_missions(self, missions: list[dict[str, Any]] | None) -> None:
         """Replace the random draws by given missions, one dict per batch entry with 1-D ``created`` (slot),
         ``origin`` (satellite) and ``cls`` (index into ``self.classes``); ``None`` restores random draws.
         Takes effect at the next reset (hand-computed tests, the bound's scenarios)."""
-        if missions is not None and len(missions) != self.batch_size[0]:
-            raise ValueError(
-                f"script_missions needs one mission set per batch entry: got {len(missions)} for "
-                f"batch_size={self.batch_size[0]}"
-            )
-        self._scripted = (
-            None
-            if missions is None
-            else [
-                order_pool(
-                    m["created"], m["origin"], m["cls"], self.classes, self.plan.n_slots, self.plan.n_sats
-                )
-                for m in missions
-            ]
-        )
+        self.draws.script_missions(missions)
 
     def script_faults(self, faults: list[EpisodeFaults] | None) -> None:
         """Replace the fault draws by given faults, one ``EpisodeFaults`` ([T, ...]) per batch entry; ``None``
         restores the configured draws. Takes effect at the next reset (hand-computed tests, replays)."""
-        if faults is not None:
-            if len(faults) != self.batch_size[0]:
-                raise ValueError(
-                    f"script_faults needs one fault set per batch entry: got {len(faults)} for "
-                    f"batch_size={self.batch_size[0]}"
-                )
-            plan = self.plan
-            want = {
-                "link_down": (plan.n_slots, plan.topology.edges.shape[0]),
-                "station_down": (plan.n_slots, plan.n_stations),
-                "safe_mode": (plan.n_slots, plan.n_sats),
-                "rain": (plan.n_slots, plan.n_stations),
-            }
-            for b, episode in enumerate(faults):
-                for name, shape in want.items():
-                    got = tuple(getattr(episode, name).shape)
-                    if got != shape:
-                        raise ValueError(
-                            f"script_faults: entry {b}'s {name} has shape {got}; expected {shape}"
-                        )
-            faults = [
-                EpisodeFaults(*(getattr(e, name).to(self.device).bool() for name in want)) for e in faults
-            ]
-        self._scripted_faults = faults
-
-    def _draw_pool(self, b: int) -> dict[str, torch.Tensor]:
-        if self._scripted is not None:
-            return self._scripted[b]
-        plan = self.plan
-        offsets, counts, start = [], [], 0
-        for dom in self.domains:
-            offsets.append(start)
-            counts.append(dom.constellation.n_sats)
-            start += dom.constellation.n_sats
-        gen = torch.Generator().manual_seed(int(self._seeds[b]))
-        return draw_missions(
-            self.classes, offsets, counts, plan.n_slots, self.setup.missions.generation == "exact", gen
-        )
-
-    def _stack_pools(self) -> None:
-        """Pad the per-scenario pools into [B, M] tensors, with slot start pointers and buffer bounds."""
-        t_slots = self.plan.n_slots
-        sizes = [len(p["origin"]) for p in self._pools]
-        width = max(max(sizes), 1)
-        fields = {}
-        for name, fill in (("origin", 0), ("cls", 0), ("deadline", 0), ("key", 0), ("created", t_slots)):
-            rows = [
-                torch.cat((p[name], torch.full((width - len(p[name]),), fill, dtype=torch.long)))
-                for p in self._pools
-            ]
-            fields[name] = torch.stack(rows)
-        created = fields["created"]
-        slot_ptr = torch.searchsorted(created, torch.arange(t_slots + 1).expand(len(sizes), -1).contiguous())
-        per_slot = slot_ptr[:, 1:] - slot_ptr[:, :-1]
-        horizon = t_slots + self.tables.max_survival + 2
-        alive = torch.zeros(len(sizes), horizon, dtype=torch.long)
-        real = created < t_slots
-        alive.scatter_add_(1, created.clamp(max=horizon - 1), real.long())
-        alive.scatter_add_(1, fields["deadline"].clamp(max=horizon - 1), -real.long())
-        self._max_alive = int(alive.cumsum(1).max()) + 1
-        self._max_new = max(int(per_slot.max()), 1)
-        # serving keys become ranks within each scenario's pool (ties by pool position): unique and < M,
-        # which lets the step pack (scenario, satellite, rank) into one small sort key
-        padded = torch.where(created < t_slots, fields["key"], torch.iinfo(torch.long).max)
-        order = torch.argsort(padded, dim=1, stable=True)
-        fields["key"] = torch.empty_like(order).scatter_(1, order, torch.arange(width).expand_as(order))
-        self._key_span = width
-        self._pool = TensorDict(fields, batch_size=[len(sizes)]).to(self.device)
-        self._slot_ptr = slot_ptr.to(self.device)
-        self._arrivals = dynamics.arrival_table(self._pool, self._slot_ptr, self._max_new, self.tables)
+        self.draws.script_faults(faults)
 
     # ----------------------------------------------------------------- reset and step
     def _reset(
@@ -320,20 +242,14 @@ class CmsEnv(EnvBase):
             mask = torch.ones(b_size, dtype=torch.bool)
         if self._state is None:
             mask = torch.ones(b_size, dtype=torch.bool)
-        for b in torch.nonzero(mask).squeeze(-1).tolist():
-            self._pools[b] = self._draw_pool(b)
-            if self._scripted_faults is not None:
-                self._episode_faults[b] = self._scripted_faults[b]
-            elif self.faults is not None:
-                self._episode_faults[b] = draw_faults(self.faults, self.plan, int(self._seeds[b]))
-            self._seeds[b] += b_size
-        self._stack_pools()
-        if self._scripted_faults is not None or self.faults is not None:
+        self.draws.redraw(torch.nonzero(mask).squeeze(-1).tolist())
+        self._batch = stack_pools(self.draws.pools, self.tables, self.device)
+        if self.draws.may_fault:
             self._realize_faults()
         with torch.inference_mode():  # the simulator's own state: see ``_step``
             if self._state is not None:
-                self._state = self._resized(self._state, self._max_alive)
-            width = self._max_alive if self._state is None else self._state["holder"].shape[1] - 1
+                self._state = self._resized(self._state, self._batch.max_alive)
+            width = self._batch.max_alive if self._state is None else self._state["holder"].shape[1] - 1
             fresh = dynamics.new_state(
                 b_size, self.plan.n_sats, width, self.device, credit_slots=self._deferred_credit
             )
@@ -345,7 +261,7 @@ class CmsEnv(EnvBase):
                 self._state[dev_mask] = fresh[dev_mask]
             self._reset_counters(mask.to(self.device))
             self._used = dynamics.collect(
-                self._state, self._arrivals, self.tables, self._counters, rows=mask.to(self.device)
+                self._state, self._batch.arrivals, self.tables, self._counters, rows=mask.to(self.device)
             )
         out = self._observe(bms_active=None)
         done = torch.zeros(b_size, 1, dtype=torch.bool, device=self.device)
@@ -394,13 +310,13 @@ class CmsEnv(EnvBase):
                 self.tables,
                 self._counters,
                 self.antennas,
-                self._key_span,
+                self._batch.key_span,
                 used=self._used,
                 relay_credit=self._relay_credit,
                 links=self._links,
             )
             self._used = dynamics.collect(
-                self._state, self._arrivals, self.tables, self._counters, used=self._used
+                self._state, self._batch.arrivals, self.tables, self._counters, used=self._used
             )
         scale = self.setup.env.reward_scale_gbit
         if self.setup.env.reward == "team":
@@ -510,7 +426,7 @@ class CmsEnv(EnvBase):
 
     def _realize_faults(self) -> None:
         """Each scenario's realized links and masks for its episode's faults (``hicms.env.faults``)."""
-        faults = EpisodeFaults.stack(self._episode_faults)
+        faults = EpisodeFaults.stack(self.draws.faults)
         self._links = realize(self.plan, faults, self.setup.faults.rain.rate_factor)
         self._station_up = ~faults.station_down
         self._mask_table = self._masks_of(self._links.feasible)
@@ -537,7 +453,7 @@ class CmsEnv(EnvBase):
     @property
     def may_fault(self) -> bool:
         """Whether the links an episode steps on can differ from the plan's (configured or scripted faults)."""
-        return self.faults is not None or self._scripted_faults is not None
+        return self.draws.may_fault
 
     @property
     def station_up(self) -> torch.Tensor | None:
@@ -657,11 +573,11 @@ class CmsEnv(EnvBase):
     @property
     def episode_seeds(self) -> torch.Tensor:
         """Seeds of the missions drawn at the last reset, one per batch entry (checkpoints store them)."""
-        return self._seeds - self.batch_size[0]
+        return self.draws.episode_seeds
 
     def restore_episode_seeds(self, seeds: torch.Tensor) -> None:
         """Make the next reset redraw the episode that ``seeds`` drew (resume after a checkpoint)."""
-        self._seeds = seeds.clone().long()
+        self.draws.restore(seeds)
 
     # ----------------------------------------------------------------- introspection for tests and baselines
     @property
@@ -674,7 +590,7 @@ class CmsEnv(EnvBase):
     def missions(self) -> TensorDict:
         """The missions of the last reset, [B, M] (origin, cls, created, deadline, serving rank ``key``),
         padded with ``created = n_slots``: what the bound plans for, the same draw the agents face."""
-        return self._pool
+        return self._batch.pool
 
     @property
     def used_columns(self) -> int | None:
