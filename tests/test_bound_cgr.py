@@ -419,12 +419,6 @@ def test_cgr_never_takes_a_masked_action_and_conserves_missions():
     assert (m["completed"][:, -1] > ref["next", "metrics", "completed"][:, -1]).all()
 
 
-def test_cgr_needs_the_flat_action_structure():
-    env = env_from_config(compose(["scenario=k2", "algorithm=hicms", "time.n_slots=4"]), batch_size=1)
-    with pytest.raises(ValueError, match="env.action_structure='hierarchical'"):
-        CgrPolicy(env)
-
-
 # ----------------------------------------------------------------------------------------- configuration, CLI
 def test_bad_bound_options_name_the_key():
     with pytest.raises(ConfigError, match="bound.method='dual'"):

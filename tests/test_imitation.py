@@ -26,26 +26,34 @@ FLAT = [
 ]
 
 
+HIERARCHICAL = [*FLAT[:2], "algorithm=hicms", "algorithm.minibatch_slots=6"]
+
+
 def agreement(learner: MultiStageA2C, expert: CgrPolicy, env, seed: int) -> float:
     """Share of the decisions with more than one feasible action where the actor's most likely action is the
-    expert's, over one episode the expert drives."""
+    expert's, over one episode the expert drives (a CS's BMS decision counts only where its TMS keeps to
+    the own domain: otherwise the env ignores it)."""
     torch.manual_seed(seed)
     with torch.no_grad():
         rollout = env.rollout(env.plan.n_slots, expert)
         with set_exploration_type(ExplorationType.DETERMINISTIC):
-            mine = learner.policy(rollout.exclude(("cs", "action"), ("ncs", "action")).clone())
+            mine = learner.policy(rollout.exclude(*expert.out_keys).clone())
     same, counted = 0, 0
-    for group in ("cs", "ncs"):
-        choice = rollout.get((group, "action_mask")).sum(-1) > 1
-        same += int(((mine.get((group, "action")) == rollout.get((group, "action"))) & choice).sum())
+    for group, name in expert.out_keys:
+        choice = rollout.get((group, f"{name}_mask")).sum(-1) > 1
+        if (group, name) == ("cs", "action") and ("cs", "tms_action") in expert.out_keys:
+            choice &= rollout.get(("cs", "tms_action")) == 0
+        same += int(((mine.get((group, name)) == rollout.get((group, name))) & choice).sum())
         counted += int(choice.sum())
     return same / counted
 
 
-def test_behaviour_cloning_learns_the_expert_s_choices():
+@pytest.mark.parametrize("structure", [FLAT, HIERARCHICAL], ids=["flat", "hierarchical"])
+def test_behaviour_cloning_learns_the_expert_s_choices(structure):
     """After imitation steps on the expert's episodes the actor's most likely action is the expert's on most
-    decisions with a choice, where the untrained actor agrees by chance."""
-    cfg = compose(FLAT)
+    decisions with a choice, where the untrained actor agrees by chance; under the hierarchy the TMS learns
+    the expert's domains and the BMS its links."""
+    cfg = compose(structure)
     env = make_env(cfg=cfg)
     a2c = shipped(A2CConfig, "learner/a2c.yaml", key="algorithm", imitation_epochs=20)
     torch.manual_seed(0)
@@ -61,13 +69,14 @@ def test_behaviour_cloning_learns_the_expert_s_choices():
     assert before < 0.5 < 0.8 < after, (before, after)
 
 
-def test_a_run_imitates_then_trains_and_records_the_expert(tmp_path):
+@pytest.mark.parametrize("algorithm", ["icms", "hicms"])
+def test_a_run_imitates_then_trains_and_records_the_expert(tmp_path, algorithm):
     out = tmp_path / "run"
     summary = train(
         compose(
             [
                 *SMALL,
-                "algorithm=icms",
+                f"algorithm={algorithm}",
                 "algorithm.episodes=2",
                 "algorithm.imitate=cgr",
                 "algorithm.imitation_episodes=4",
@@ -103,10 +112,39 @@ def test_bad_imitation_options_name_the_key(overrides, message):
         check_run(compose([*SMALL, "algorithm=icms", *overrides]), "train")
 
 
-def test_imitation_needs_the_flat_structure():
-    cfg = compose([*SMALL, "algorithm=hicms", "algorithm.imitate=cgr", "algorithm.imitation_episodes=2"])
-    with pytest.raises(ConfigError, match="algorithm.imitate='cgr': .* algorithm=hicms is not"):
+def test_imitation_needs_a_learner():
+    cfg = compose(
+        ["scenario=k2", "algorithm=ncms", "+algorithm.imitate=cgr", "+algorithm.imitation_episodes=2"]
+    )
+    with pytest.raises(ConfigError, match="algorithm.imitate='cgr': algorithm=ncms learns nothing"):
         check_run(cfg, "train")
+
+
+def test_cgr_under_the_hierarchy_makes_flat_cgr_s_choices():
+    """Where the TMS may take any feasible IDL (``env.tms_aux_when=always``) the hierarchy's masks allow what
+    the flat structure's do, so CGR written as TMS and BMS actions (every one allowed: the env checks them)
+    runs the same episode as flat CGR: the same completions in every slot. Each flat choice maps to the two
+    stages and back (``structures.tms_to_choice``)."""
+    from hicms.env import structures
+
+    runs = {}
+    for structure in (["algorithm=cgr"], ["algorithm=hicms", "env.tms_aux_when=always"]):
+        env = make_env(cfg=compose(["scenario=k2", "time.n_slots=36", "env.check_actions=true", *structure]))
+        torch.manual_seed(0)
+        with torch.no_grad():
+            rollout = env.rollout(env.plan.n_slots, CgrPolicy(env))
+        runs[env.structure] = rollout
+    for key in (("next", "metrics", "completed"), ("next", "metrics", "dropped")):
+        assert torch.equal(runs["flat"].get(key), runs["hierarchical"].get(key)), key
+    assert int(runs["flat"]["next", "metrics", "completed"][:, -1].min()) > 0
+    flat = runs["flat"].get(("cs", "action"))
+    idl = (flat >= structures.OWN_DOMAIN_CHOICES) & (flat < structures.OWN_DOMAIN_CHOICES + env.n_aux)
+    assert idl.any() and (runs["hierarchical"].get(("cs", "tms_action"))[idl] > 0).all()
+    hold = env.n_relays + 1
+    bms_mask = runs["hierarchical"].get(("cs", "action_mask"))
+    tms, bms = structures.choice_to_stages(flat, bms_mask, env.n_aux, hold)
+    back = structures.tms_to_choice(tms, structures.bms_to_choice(bms, env.n_relays), env.n_aux, env.n_relays)
+    assert torch.equal(back, flat)
 
 
 def test_a_resumed_imitating_run_equals_the_uninterrupted_one(tmp_path, small_plan):

@@ -31,8 +31,9 @@ hidden_width: 64
 # one parameter set per agent (false, the paper) or one per group (true)
 share_params: false
 # beyond the paper: before A2C, behaviour cloning of an expert's actions for this many episodes (the actor
-# towards the expert's choices, the critic towards its values): none, cgr or cgr_station (flat action
-# structure only, where the expert's choices are the actor's actions; docs/model.md, "Learning")
+# towards the expert's choices, the critic towards its values): none, cgr or cgr_station (under the
+# hierarchy the expert's IDL is the TMS's auxiliary domain, its downlink or ISL the own domain and that BMS
+# action; docs/model.md, "Learning")
 imitate: none
 imitation_episodes: 0
 # steps of each actor and critic on each window of the expert's (supervised: a window may serve many)

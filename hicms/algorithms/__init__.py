@@ -78,10 +78,9 @@ def algorithm_spec(cfg: Any) -> AlgorithmSpec:
                 f"algorithm.{key}={got!r}: algorithm={name} is {allowed} (conf/algorithm/{name}.yaml)"
             )
     a2c = a2c_config(cfg)
-    if a2c.imitate != "none" and (want.kind != "learned" or want.action_structure != "flat"):
+    if a2c.imitate != "none" and want.kind != "learned":
         raise ConfigError(
-            f"algorithm.imitate={a2c.imitate!r}: an expert's choices are actions of the flat structure, and "
-            f"algorithm={name} is not a learned algorithm of it (icms is)"
+            f"algorithm.imitate={a2c.imitate!r}: algorithm={name} learns nothing (hicms, idms and icms do)"
         )
     return AlgorithmSpec(name, want.kind, want.action_structure, want.rule, a2c)
 

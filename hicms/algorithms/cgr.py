@@ -51,23 +51,27 @@ class CgrPolicy(TensorDictModuleBase):
 
     A TensorDictModule like the other rule policies: ``policy(tensordict)`` reads the slot from
     ``("metrics", "slot")`` (e.g. in ``env.rollout(T, policy)``); ``policy(tensordict, env)`` reads it from
-    ``env.state``. The env must use ``env.action_structure=flat`` so that a CS chooses among its downlink,
-    ISLs and IDLs in one action.
+    ``env.state``. CGR is the flat structure's (``env.action_structure=flat``: a CS chooses among its
+    downlink, ISLs and IDLs in one action); under the others, where it serves as a learner's expert
+    (``algorithm.imitate``), it routes over what the masks allow and writes its choice as their actions
+    (``structures.choice_to_stages``: the hierarchy's TMS domain and BMS link; a CS without IDLs is read
+    as an NCS), replanning every slot from the masks, which may allow less than the plan (the TMS's
+    no-station reading).
     """
 
     def __init__(self, env, knows_stations: bool = False):
         super().__init__()
-        if env.structure != "flat":
-            raise ValueError(
-                f"env.action_structure={env.structure!r}: CGR needs 'flat' (a CS chooses among "
-                "its downlink, ISLs and IDLs in one action)"
-            )
+        self.structure = env.structure
         self.in_keys = [("metrics", "slot"), ("cs", "action_mask"), ("ncs", "action_mask")]
         self.out_keys = [("cs", "action"), ("ncs", "action")]
+        if self.structure == "hierarchical":
+            self.in_keys.append(("cs", "tms_action_mask"))
+            self.out_keys.append(("cs", "tms_action"))
+        self.n_aux = env.n_aux
         tables = env.tables  # the nominal plan, whatever the episode's faults
         self.routes: EarliestDelivery = earliest_delivery(tables, wait="idle")
         # with faults a slot's next hop may be down: replan from the masks (hicms.env.faults)
-        self.replans = env.may_fault
+        self.replans = env.may_fault or self.structure != "flat"
         self.register_buffer("cs_index", tables.cs_index.clone())
         self.register_buffer("ncs_index", tables.ncs_index.clone())
         self.n_sats, self.n_choices = tables.feasible.shape[1:]
@@ -109,12 +113,23 @@ class CgrPolicy(TensorDictModuleBase):
         feasible = torch.zeros(
             t.shape[0], self.n_sats, self.n_choices, dtype=torch.bool, device=self.cs_action.device
         )
-        feasible[:, self.cs_index, :-1] = cs_mask[..., :-1].to(feasible.device)
+        feasible[:, self.cs_index, : cs_mask.shape[-1] - 1] = cs_mask[..., :-1].to(feasible.device)
+        if self.structure == "hierarchical":  # the IDLs its TMS may take
+            tms_mask = tensordict.get(("cs", "tms_action_mask")).to(feasible.device)
+            aux = slice(structures.OWN_DOMAIN_CHOICES, structures.OWN_DOMAIN_CHOICES + self.n_aux)
+            feasible[:, self.cs_index, aux] = tms_mask[..., 1 : 1 + self.n_aux]
         feasible[:, self.ncs_index, : ncs_mask.shape[-1] - 1] = ncs_mask[..., :-1].to(feasible.device)
         up = self._station_up()[torch.arange(t.shape[0], device=t.device), t] if self.knows_stations else None
         _, choice = self._station_routes.first_step(feasible, t, up)
-        tensordict.set(("cs", "action"), choice[:, self.cs_index].to(cs_mask.device))
-        ncs = ncs_actions(choice[:, self.ncs_index], self.n_choices - 1)
+        hold = self.n_choices - 1
+        cs = choice[:, self.cs_index].to(cs_mask.device)
+        if self.structure == "hierarchical":
+            tms, cs = structures.choice_to_stages(cs, cs_mask, self.n_aux, hold)
+            tensordict.set(("cs", "tms_action"), tms)
+        elif self.structure != "flat":
+            cs = ncs_actions(cs, hold)
+        tensordict.set(("cs", "action"), cs)
+        ncs = ncs_actions(choice[:, self.ncs_index], hold)
         tensordict.set(("ncs", "action"), ncs.to(ncs_mask.device))
         return tensordict
 

@@ -78,6 +78,20 @@ def tms_to_choice(tms: torch.Tensor, bms_choice: torch.Tensor, n_aux: int, n_rel
     return torch.where(tms == 0, bms_choice, torch.where(tms <= n_aux, idl, n_relays + 1))
 
 
+def choice_to_stages(
+    choice: torch.Tensor, bms_mask: torch.Tensor, n_aux: int, hold: int
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """A CS's flat choice (``hold`` = L + 1) as the hierarchy's TMS and BMS actions, what ``tms_to_choice``
+    maps back: a downlink or ISL is the own domain and that BMS action; IDL a is auxiliary slot a, the BMS
+    taking its first allowed action (inactive: the env ignores it); hold is both stages' hold."""
+    own = OWN_DOMAIN_CHOICES
+    is_idl = (choice >= own) & (choice < own + n_aux)
+    tms = torch.where(is_idl, choice - own + 1, torch.where(choice == hold, n_aux + 1, 0))
+    first_allowed = bms_mask.long().argmax(-1)
+    bms = torch.where(choice < own, choice, torch.where(choice == hold, BMS_ACTIONS - 1, first_allowed))
+    return tms, bms
+
+
 @dataclass(frozen=True)
 class Stage:
     """One decision stage of one agent group: where its observation, mask, action and reward live."""
