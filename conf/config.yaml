@@ -203,8 +203,9 @@ bound:
   link_price_steps: 0
   # paths only: a primal start where links or storage are scarce: besides each source's fastest route, the
   # sources routed in creation order on the links and storage the routes before them leave, each slot's
-  # leftovers routed again up to this many times (docs/bound.md, "Certificate and column generation"); 0 = off
-  residual_passes: 0
+  # leftovers routed again up to this many times (docs/bound.md, "Certificate and column generation"); 0 = the
+  # fastest routes alone
+  residual_passes: 8
   # paths only: at most this many rounds of column generation (the bound stays certified if it stops early)
   max_rounds: 200
   # wall-clock limit of the solver in seconds

@@ -45,7 +45,8 @@ from hicms.config import ConfigError, compose, plan_config, shipped
 from hicms.env.cms_env import env_from_config
 from hicms.network.contact_plan import build_contact_plan
 
-LP = shipped(BoundConfig, "config.yaml", "bound", method="paths")
+# column generation from each source's fastest route alone; tests of the residual start set its passes
+LP = shipped(BoundConfig, "config.yaml", "bound", method="paths", residual_passes=0)
 ARCS = replace(LP, method="arcs", solver="simplex")
 F, T = False, True
 D1_SHORT = TinyDomain("CM", volume_gbit=1.0, survival_slots=3)
@@ -227,6 +228,12 @@ def test_link_prices_certify_where_downlinks_are_scarce():
         assert result["status"].startswith("Optimal, converged")
         assert exact - 1e-6 <= result["bound_completed"] <= result["objective"] + LP.gap + 1e-6
     assert len(warm["rounds"]) < len(cold["rounds"])
+    # with a residual start, whose first master certifies far less than the missions with a route, the warm
+    # start runs all its steps and the solve ends at the same optimum
+    both = episode_bound(env, replace(LP, link_price_steps=100, residual_passes=6))
+    assert len(both["link_price_steps"]) == 100 and both["rounds"][0][2] < 0.8 * steps[0]
+    assert both["status"].startswith("Optimal, converged")
+    assert exact - 1e-6 <= both["bound_completed"] <= both["objective"] + LP.gap + 1e-6
     # an interior-point master converges to the same optimum
     central = episode_bound(env, replace(LP, master="ipx"))
     assert central["status"].startswith("Optimal, converged")

@@ -214,7 +214,7 @@ class Pricing:
 
 
 def link_prices(
-    pricing: Pricing, bound: float, target: float, steps: int, deadline: float, log: bool
+    pricing: Pricing, routable: float, target: float, steps: int, deadline: float, log: bool
 ) -> tuple[np.ndarray, float, Routes, list[float]]:
     """A Lagrangian warm start: projected subgradient steps on eq. Link's prices, every other row's at 0.
 
@@ -225,8 +225,9 @@ def link_prices(
     the subgradient 1 - (share of the slot the best routes use), clipped at 0, by Polyak's rule with
     ``target`` (the master's objective, a lower bound on the optimum), halving the step after 5 steps without
     a better certificate. Steps stop at ``steps``, at ``deadline`` (perf_counter), or after
-    ``ABANDON_AFTER`` steps without a certificate below ``bound``: then links are not what binds (under
-    heavy faults at K = 3 they are not) and the master's own duals do better. Returns the duals of the least
+    ``ABANDON_AFTER`` steps without a certificate below ``routable`` (the missions with a route, the
+    certificate at y = 0): then links are not what binds (under heavy faults at K = 3 they are not) and the
+    master's own duals do better. Returns the duals of the least
     certificate, that certificate, the best routes of the last fifth of the steps (the master's next
     columns) and every step's certificate.
     """
@@ -249,7 +250,7 @@ def link_prices(
             stale += 1
             if stale == 5:
                 scale, stale = scale / 2, 0
-        if step + 1 == ABANDON_AFTER and best >= bound:
+        if step + 1 == ABANDON_AFTER and best >= routable:
             return best_y, best, Routes.none(), history
         positive = np.nonzero(v > 0)[0]
         routes = trace_routes(tables, sources, positive, choice)
@@ -403,7 +404,8 @@ def solve_paths(
         if cfg.log:
             print(f"residual routes: {residual.n_routes} routes carry {booked:.1f} missions")
     # the certificate at y = 0: every mission that has a route at all
-    bound, objective, status = float(sources.count[picked].sum()), 0.0, "not solved"
+    routable = float(sources.count[picked].sum())
+    bound, objective, status = routable, 0.0, "not solved"
     history = []
     # Wentges smoothing (bound.smoothing = alpha): routes are priced at alpha * centre + (1 - alpha) * the
     # master's duals, the centre being the duals of the least certificate so far; the master's duals
@@ -463,7 +465,7 @@ def solve_paths(
         routes = trace_routes(tables, sources, picked, choice)
         if round_ == 0 and cfg.link_price_steps and bound - objective > tolerance(bound):
             y_links, certificate, found, link_history = link_prices(
-                pricing, bound, objective, cfg.link_price_steps, t0 + cfg.time_limit_s, cfg.log
+                pricing, routable, objective, cfg.link_price_steps, t0 + cfg.time_limit_s, cfg.log
             )
             bound = min(bound, certificate)
             if certificate < centre_bound:
