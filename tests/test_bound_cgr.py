@@ -213,7 +213,7 @@ def test_link_prices_certify_where_downlinks_are_scarce():
     """Where downlinks are scarce (5 Mbps, storage ample) the first master's duals leave most missions a route
     around its priced links; the links' own prices bring the certificate far below the count of missions
     with a route, every step's certificate is a bound, and column generation ends at the same optimum in
-    fewer rounds. Where links do not bind the warm start gives up within ``ABANDON_AFTER`` steps."""
+    fewer rounds. Where links do not bind the warm start gives up after ``ABANDON_AFTER`` steps."""
     from hicms.bound.paths import ABANDON_AFTER
 
     env = scarce_downlinks()
@@ -239,10 +239,10 @@ def test_link_prices_certify_where_downlinks_are_scarce():
     assert central["status"].startswith("Optimal, converged")
     assert exact - 1e-6 <= central["bound_completed"] <= central["objective"] + LP.gap + 1e-6
 
-    env = env_from_config(compose([*SMALL, "mode=burst"]), plan=None, batch_size=1, seed=1)
-    env.reset(seed=1)
-    loose = episode_bound(env, replace(LP, link_price_steps=100))
-    assert len(loose["link_price_steps"]) <= ABANDON_AFTER
+    # where storage, not the links, binds, no step certifies below the missions with a route: it gives up
+    loose = episode_bound(scarce_env(40, None), replace(LP, link_price_steps=100))
+    assert len(loose["link_price_steps"]) == ABANDON_AFTER
+    assert min(loose["link_price_steps"]) >= loose["link_price_steps"][0]
 
 
 def residual_start(env, passes: int):
@@ -256,7 +256,8 @@ def residual_start(env, passes: int):
     b = ProgramBuilder()
     b.add_rows(-INF, sources.count, sources.n_sources)
     cp = add_coupling(b, tables, initial_battery_j(env))
-    routes, flows = residual_routes(tables, sources, fastest_costs(cp, tables, b.n_rows), passes)
+    fastest = fastest_costs(cp, tables, b.n_rows)
+    routes, flows = residual_routes(tables, sources, cp, b.program().row_hi, fastest, passes)
     return tables, sources, routes, flows
 
 
@@ -278,15 +279,18 @@ def test_residual_routing_books_the_hand_computed_optimum(name):
     assert len(started["rounds"]) == 1
 
 
-def scarce_downlinks():
-    """12 slots of the small scenario, downlinks at 5 Mbps, storage ample: downlink time binds."""
+def scarce_env(sgl_mbps: int, storage_gbit: int | None):
+    """12 slots of the small scenario with 300 missions, downlinks at ``sgl_mbps``, storage (Gbit per
+    satellite) as the small scenario's or ``storage_gbit``."""
+    storage = (
+        [] if storage_gbit is None else [f"resources.{k}_storage_gbit={storage_gbit}" for k in ("ncs", "cs")]
+    )
     cfg = compose(
         [
             *SMALL,
             "time.n_slots=12",
-            "sgl.fixed_rate_mbps=5",
-            "resources.ncs_storage_gbit=100",
-            "resources.cs_storage_gbit=100",
+            f"sgl.fixed_rate_mbps={sgl_mbps}",
+            *storage,
             "scenario.domains.D1.missions.common_total=200",
             "scenario.domains.D2.missions.common_total=100",
         ]
@@ -296,11 +300,18 @@ def scarce_downlinks():
     return env
 
 
-def test_residual_routes_are_routes_within_links_and_storage():
+def scarce_downlinks():
+    """Downlinks at 5 Mbps, storage ample: downlink time binds."""
+    return scarce_env(5, 100)
+
+
+@pytest.mark.parametrize(("sgl_mbps", "storage_gbit", "full"), [(5, 100, "link"), (40, None, "storage")])
+def test_residual_routes_are_routes_within_links_and_storage(sgl_mbps, storage_gbit, full):
     """Each booked route starts at its source, moves one feasible step per slot and downlinks before the
-    deadline; the sources' supplies, each sender's slot (eq. Link) and each satellite's storage (eq.
-    Storage) hold what is booked on them; several passes book more than one where links bind."""
-    env = scarce_downlinks()
+    deadline; the sources' supplies, each sender's slot (eq. Link), each satellite's storage at the slot's
+    start (eq. Storage) and the env's acceptance rule (held - downlinked + received) hold what is booked on
+    them, the binding one full somewhere; several passes book more than one."""
+    env = scarce_env(sgl_mbps, storage_gbit)
     tables, sources, routes, flows = residual_start(env, passes=6)
     target = tables.choice_target.numpy()
     feasible, wait = tables.feasible.numpy(), tables.n_relays + 1
@@ -320,15 +331,20 @@ def test_residual_routes_are_routes_within_links_and_storage():
         np.bincount(routes.owner, weights=flows, minlength=sources.n_sources) <= sources.count + 1e-9
     ).all()
     t_slots, n_sats = tables.feasible.shape[:2]
+    gbit = (flows * volume)[routes.route]
     cell = routes.t * n_sats + routes.n
     sent = routes.c != wait
     cap = tables.rate_mbps.numpy()[routes.t, routes.n, routes.c] * tables.slot_s / 1e3
-    share = np.bincount(
-        cell[sent], weights=(flows * volume)[routes.route[sent]] / cap[sent], minlength=t_slots * n_sats
-    )
-    assert share.max() <= 1 + 1e-9 and share.max() > 0.99  # a link is full
-    held = np.bincount(cell, weights=(flows * volume)[routes.route], minlength=t_slots * n_sats)
-    assert (held <= np.tile(tables.storage_max.numpy(), t_slots) + 1e-9).all()
+    share = np.bincount(cell[sent], weights=gbit[sent] / cap[sent], minlength=t_slots * n_sats)
+    storage = np.tile(tables.storage_max.numpy(), t_slots)
+    held = np.bincount(cell, weights=gbit, minlength=t_slots * n_sats)
+    relay = sent & (routes.c != 0)
+    received = routes.t[relay] * n_sats + target[routes.n[relay], routes.c[relay]]
+    kept = np.bincount(cell[routes.c != 0], weights=gbit[routes.c != 0], minlength=t_slots * n_sats)
+    after = kept + np.bincount(received, weights=gbit[relay], minlength=t_slots * n_sats)
+    assert share.max() <= 1 + 1e-9 and (held <= storage + 1e-9).all() and (after <= storage + 1e-9).all()
+    use = share if full == "link" else np.maximum(held, after) / storage
+    assert use.max() > 0.99
     assert residual_start(env, passes=1)[3].sum() < flows.sum()
 
 

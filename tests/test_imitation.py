@@ -29,23 +29,25 @@ FLAT = [
 HIERARCHICAL = [*FLAT[:2], "algorithm=hicms", "algorithm.minibatch_slots=6"]
 
 
-def agreement(learner: MultiStageA2C, expert: CgrPolicy, env, seed: int) -> float:
+def agreement(learner: MultiStageA2C, expert: CgrPolicy, env, seed: int) -> dict:
     """Share of the decisions with more than one feasible action where the actor's most likely action is the
-    expert's, over one episode the expert drives (a CS's BMS decision counts only where its TMS keeps to
-    the own domain: otherwise the env ignores it)."""
+    expert's, over one episode the expert drives, per action entry and over all (``"all"``; a CS's BMS
+    decision counts only where its TMS keeps to the own domain: otherwise the env ignores it)."""
     torch.manual_seed(seed)
     with torch.no_grad():
         rollout = env.rollout(env.plan.n_slots, expert)
         with set_exploration_type(ExplorationType.DETERMINISTIC):
             mine = learner.policy(rollout.exclude(*expert.out_keys).clone())
-    same, counted = 0, 0
+    shares, same, counted = {}, 0, 0
     for group, name in expert.out_keys:
         choice = rollout.get((group, f"{name}_mask")).sum(-1) > 1
         if (group, name) == ("cs", "action") and ("cs", "tms_action") in expert.out_keys:
             choice &= rollout.get(("cs", "tms_action")) == 0
-        same += int(((mine.get((group, name)) == rollout.get((group, name))) & choice).sum())
-        counted += int(choice.sum())
-    return same / counted
+        agree = int(((mine.get((group, name)) == rollout.get((group, name))) & choice).sum())
+        shares[(group, name)] = agree / int(choice.sum())
+        same, counted = same + agree, counted + int(choice.sum())
+    shares["all"] = same / counted
+    return shares
 
 
 @pytest.mark.parametrize("structure", [FLAT, HIERARCHICAL], ids=["flat", "hierarchical"])
@@ -66,7 +68,9 @@ def test_behaviour_cloning_learns_the_expert_s_choices(structure):
         logs = learner.update(batch, imitate=True)
     assert any(key.startswith("imitate/") for key in logs)
     after = agreement(learner, expert, env, seed=99)
-    assert before < 0.5 < 0.8 < after, (before, after)
+    assert before["all"] < 0.5 < 0.8 < after["all"], (before, after)
+    # every stage learns: the TMS its domains (two or three feasible), the BMS of a CS and of an NCS their links
+    assert all(before[key] < 0.6 < 0.75 < after[key] for key in expert.out_keys), (before, after)
 
 
 @pytest.mark.parametrize("algorithm", ["icms", "hicms"])

@@ -47,7 +47,8 @@ from hicms.env.routes import EarliestDelivery, StationAwareRoutes, earliest_deli
 
 
 class CgrPolicy(TensorDictModuleBase):
-    """Writes ``("cs", "action")`` and ``("ncs", "action")`` from the precomputed earliest-delivery routes.
+    """Writes ``("cs", "action")`` and ``("ncs", "action")`` (and under the hierarchy ``("cs", "tms_action")``)
+    from the earliest-delivery routes.
 
     A TensorDictModule like the other rule policies: ``policy(tensordict)`` reads the slot from
     ``("metrics", "slot")`` (e.g. in ``env.rollout(T, policy)``); ``policy(tensordict, env)`` reads it from
@@ -79,8 +80,9 @@ class CgrPolicy(TensorDictModuleBase):
         hold = tables.n_relays + 1
         ncs = choice[:, tables.ncs_index]
         # a CS's flat action set is the choice set; an NCS's is 0 downlink, 1..4 ISLs, 5 hold (it has no IDLs)
+        # the plan's choices, taken as they are under the flat structure without faults (else it replans)
         self.register_buffer("cs_action", choice[:, tables.cs_index].clone())
-        self.register_buffer("ncs_action", ncs_actions(ncs, hold))
+        self.register_buffer("ncs_action", structures.choice_to_bms(ncs, hold))
         self.n_slots = tables.n_slots
         # cgr_station: the routes of each scenario planned for the stations up when they last changed
         self.knows_stations = knows_stations and env.may_fault
@@ -107,8 +109,9 @@ class CgrPolicy(TensorDictModuleBase):
         return tensordict
 
     def _replanned(self, tensordict: TensorDictBase, t: torch.Tensor) -> TensorDictBase:
-        """Each satellite's first step from the links its mask shows up now ([B, N, L + 2] flat feasibility:
-        a CS's flat mask, an NCS's downlink and ISLs) towards the nominal routes of slot t + 1."""
+        """Each satellite's first step from the links its masks show up now ([B, N, L + 2] flat feasibility:
+        a CS's flat mask, or its BMS mask and its TMS's IDLs; an NCS's downlink and ISLs) towards the routes
+        of slot t + 1."""
         cs_mask, ncs_mask = tensordict.get(("cs", "action_mask")), tensordict.get(("ncs", "action_mask"))
         feasible = torch.zeros(
             t.shape[0], self.n_sats, self.n_choices, dtype=torch.bool, device=self.cs_action.device
@@ -127,13 +130,8 @@ class CgrPolicy(TensorDictModuleBase):
             tms, cs = structures.choice_to_stages(cs, cs_mask, self.n_aux, hold)
             tensordict.set(("cs", "tms_action"), tms)
         elif self.structure != "flat":
-            cs = ncs_actions(cs, hold)
+            cs = structures.choice_to_bms(cs, hold)
         tensordict.set(("cs", "action"), cs)
-        ncs = ncs_actions(choice[:, self.ncs_index], hold)
+        ncs = structures.choice_to_bms(choice[:, self.ncs_index], hold)
         tensordict.set(("ncs", "action"), ncs.to(ncs_mask.device))
         return tensordict
-
-
-def ncs_actions(choice: torch.Tensor, hold: int) -> torch.Tensor:
-    """An NCS's BMS actions from its flat choices: the same downlink and ISL indices, hold (flat ``hold``) last."""
-    return torch.where(choice == hold, structures.BMS_ACTIONS - 1, choice)

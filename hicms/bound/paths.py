@@ -274,78 +274,97 @@ def link_prices(
     return best_y, best, Routes.joined(kept), history
 
 
-# link prices give up after this many steps without a certificate below the bound so far
+# link prices give up after this many steps without a certificate below the missions with a route
 ABANDON_AFTER = 25
 
 
 def residual_routes(
-    tables: StaticTables, sources: Sources, fastest: StepCosts, passes: int
+    tables: StaticTables, sources: Sources, cp: Coupling, row_hi: np.ndarray, fastest: StepCosts, passes: int
 ) -> tuple[Routes, np.ndarray]:
     """A primal start where links or storage are scarce (``bound.residual_passes``): the sources routed in
-    creation order, each on what the routes before it leave of each sender's slot (eq. Link) and of each
-    satellite's storage (eq. Storage), as CGR books a contact's residual volume. The sources of one creation
-    slot are priced together by the pricing program (fewest slots, then fewest hops: ``fastest``) over the
-    steps with room for a share of a mission, then booked one by one, each taking as much of its supply as
-    its route has room for (missions are fractional in the relaxation); what does not fit is priced again
-    on what is left, up to ``passes`` times. Energy is not booked: the master decides what the routes carry.
-    Returns the routes and the missions booked on each, a point of the relaxation without its energy rows."""
+    creation order, each on what the routes booked before it leave of the rows that are capacities (eq.
+    Storage at each slot's start, the env's acceptance rule, eq. Link: ``BOOKED``, at their bounds
+    ``row_hi``), as CGR books a contact's residual volume. The sources of one creation slot and volume are
+    priced together by the pricing program (fewest slots, then fewest hops: ``fastest``) over the steps
+    with room for a share of one of their missions, then booked one by one, each taking as much of its
+    supply as its route has room for (missions are fractional in the relaxation); what does not fit is
+    priced again on what is left, up to ``passes`` times. Energy is not booked: the master decides what the
+    routes carry. Returns the routes and the missions booked on each: a point of the relaxation without its
+    energy rows."""
     t_slots, n_sats, n_choice = tables.feasible.shape
-    wait = n_choice - 1
-    cap = as_numpy(tables.rate_mbps) * tables.slot_s / 1e3  # Gbit a sender moves in its whole slot
-    share_left = np.ones((t_slots, n_sats))  # eq. Link: the share of each sender's slot still free
-    storage_left = np.tile(as_numpy(tables.storage_max).astype(np.float64), (t_slots, 1))
+    tn = t_slots * n_sats
+    booked = np.zeros(row_hi.shape[0], dtype=bool)
+    for base in (cp.start, cp.accept, cp.link):
+        booked[base : base + tn] = True
+    left = np.where(booked, row_hi, np.inf)
+    # every step a route may take, with its booked rows per Gbit, sorted by slot
+    can = as_numpy(tables.feasible).copy()
+    can[..., -1] = True
+    st, sn, sc = np.nonzero(can)  # slot-major: np.nonzero keeps C order
+    step, rows, per_gbit_row = _booked_entries(cp, tables, booked, st, sn, sc, np.ones(st.shape[0]))
+    by_slot = np.argsort(st[step], kind="stable")
+    step, rows, per_gbit_row = step[by_slot], rows[by_slot], per_gbit_row[by_slot]
+    first_entry = np.searchsorted(st[step], np.arange(t_slots + 1))
     remaining = sources.count.copy()
+    volume = sources.g_volume[sources.group]
     created = sources.g_created[sources.group]
-    order = np.argsort(created, kind="stable")
-    cuts = np.searchsorted(created[order], np.arange(t_slots + 1))
     kept: list[Routes] = []
     flows: list[float] = []
-    per_gbit = fastest.per_gbit.clone()
+    costs = fastest.per_gbit.clone()
     for slot in range(t_slots):
-        for _ in range(passes):
-            todo = order[cuts[slot] : cuts[slot + 1]]
-            todo = todo[remaining[todo] >= MIN_SHARE]
-            if todo.size == 0:
-                break
-            sub = _sources_subset(sources, todo)
-            # a step is open where the sender's slot and storage have room for a share of a mission
-            least = MIN_SHARE * float(sub.g_volume.min())
-            room = (share_left[slot:, :, None] * cap[slot:] >= least) & (
-                storage_left[slot:, :, None] >= least
-            )
-            room[..., wait] = storage_left[slot:] >= least
-            per_gbit[slot:] = torch.where(torch.from_numpy(room), fastest.per_gbit[slot:], math.inf)
-            values, choice = price_routes(tables, sub, StepCosts(per_gbit))
-            found = np.nonzero(values.numpy() > 0.5)[0]
-            if found.size == 0:
-                break
-            routes = trace_routes(tables, sub, found, choice)
-            routes.owner = todo[routes.owner]
-            booked = []
-            order_steps = np.argsort(routes.route, kind="stable")
-            by_route = np.split(order_steps, np.cumsum(np.bincount(routes.route))[:-1])
-            for r, k in enumerate(by_route):
-                src = routes.owner[r]
-                volume = sources.g_volume[sources.group[src]]
-                t, n, c = routes.t[k], routes.n[k], routes.c[k]
-                sent = c != wait  # every send, the downlink included, takes a share of the sender's slot
-                need = volume / cap[t[sent], n[sent], c[sent]]
-                fits = min(
-                    float((share_left[t[sent], n[sent]] / need).min()),
-                    float(storage_left[t, n].min()) / volume,
+        of_slot = np.nonzero(created == slot)[0]
+        for v in np.unique(volume[of_slot]):
+            for _ in range(passes):
+                todo = of_slot[(volume[of_slot] == v) & (remaining[of_slot] >= MIN_SHARE)]
+                if todo.size == 0:
+                    break
+                # steps from this slot on with room in every booked row for a share of one mission
+                e = slice(first_entry[slot], None)
+                short = left[rows[e]] < MIN_SHARE * v * per_gbit_row[e]
+                closed = np.unique(step[e][short])
+                costs[slot:] = fastest.per_gbit[slot:]
+                costs[st[closed], sn[closed], sc[closed]] = math.inf
+                sub = _sources_subset(sources, todo)
+                values, choice = price_routes(tables, sub, StepCosts(costs))
+                found = np.nonzero(values.numpy() > 0.5)[0]
+                if found.size == 0:
+                    break
+                routes = trace_routes(tables, sub, found, choice)
+                routes.owner = todo[routes.owner]
+                r_step, r_rows, r_vals = _booked_entries(
+                    cp, tables, booked, routes.t, routes.n, routes.c, np.full(routes.t.shape[0], v)
                 )
-                take = min(remaining[src], fits)
-                if take < MIN_SHARE:
-                    continue
-                share_left[t[sent], n[sent]] -= take * need
-                storage_left[t, n] -= take * volume
-                remaining[src] -= take
-                booked.append(r)
-                flows.append(take)
-            if not booked:
-                break
-            kept.append(routes.subset(np.asarray(booked, dtype=np.int64)))
+                order = np.argsort(routes.route[r_step], kind="stable")
+                cuts = np.searchsorted(routes.route[r_step][order], np.arange(routes.n_routes + 1))
+                taken = []
+                for r in range(routes.n_routes):
+                    k = order[cuts[r] : cuts[r + 1]]
+                    take = min(remaining[routes.owner[r]], float((left[r_rows[k]] / r_vals[k]).min()))
+                    if take < MIN_SHARE:
+                        continue
+                    left[r_rows[k]] -= take * r_vals[k]
+                    remaining[routes.owner[r]] -= take
+                    taken.append(r)
+                    flows.append(take)
+                if not taken:
+                    break
+                kept.append(routes.subset(np.asarray(taken, dtype=np.int64)))
     return (Routes.joined(kept) if kept else Routes.none()), np.asarray(flows)
+
+
+def _booked_entries(
+    cp: Coupling,
+    tables: StaticTables,
+    booked: np.ndarray,
+    t: np.ndarray,
+    n: np.ndarray,
+    c: np.ndarray,
+    volume: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``step_entries`` of the steps (t, n, c) moving ``volume``, in the ``booked`` rows only."""
+    step, rows, vals = step_entries(cp, tables, t, n, c, volume)
+    keep = booked[rows]
+    return step[keep], rows[keep], vals[keep]
 
 
 # the least share of a mission residual routing books (the relaxation's missions are fractional)
@@ -399,7 +418,7 @@ def solve_paths(
     routes = trace_routes(tables, sources, picked, choice)
     booked = 0.0
     if cfg.residual_passes:
-        residual, flows = residual_routes(tables, sources, fastest, cfg.residual_passes)
+        residual, flows = residual_routes(tables, sources, cp, energy.row_hi, fastest, cfg.residual_passes)
         routes, booked = Routes.joined([routes, residual]), float(flows.sum())
         if cfg.log:
             print(f"residual routes: {residual.n_routes} routes carry {booked:.1f} missions")

@@ -20,7 +20,7 @@ from hicms.network.contact_plan import ContactPlan
 class MissionBatch:
     """A batch's missions as the step reads them."""
 
-    pool: TensorDict  # [B, M] origin, cls, deadline, serving rank ``key``; padded with created = T
+    pool: TensorDict  # [B, M] origin, cls, created, deadline, serving rank ``key``; padded with created = T
     slot_ptr: torch.Tensor  # [B, T + 1] the pool column where each slot's arrivals start
     arrivals: Any  # dynamics.arrival_table
     max_alive: int  # the most missions alive at once in any scenario (+ 1): the mission buffer's width

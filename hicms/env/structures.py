@@ -88,8 +88,13 @@ def choice_to_stages(
     is_idl = (choice >= own) & (choice < own + n_aux)
     tms = torch.where(is_idl, choice - own + 1, torch.where(choice == hold, n_aux + 1, 0))
     first_allowed = bms_mask.long().argmax(-1)
-    bms = torch.where(choice < own, choice, torch.where(choice == hold, BMS_ACTIONS - 1, first_allowed))
-    return tms, bms
+    return tms, torch.where(is_idl, first_allowed, choice_to_bms(choice, hold))
+
+
+def choice_to_bms(choice: torch.Tensor, hold: int) -> torch.Tensor:
+    """A flat downlink, ISL or hold (``hold`` = L + 1) as the BMS action, what ``bms_to_choice`` maps back:
+    the same indices, hold last."""
+    return torch.where(choice == hold, BMS_ACTIONS - 1, choice)
 
 
 @dataclass(frozen=True)
