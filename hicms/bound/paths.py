@@ -92,7 +92,9 @@ def _price_routes(
     # value[g] holds V[t + 1] of group g; -inf once t + 1 reaches its deadline or the horizon
     value = torch.full((n_groups, n_sats), -math.inf, dtype=torch.float64)
     start_value = torch.full((n_groups, n_sats), -math.inf, dtype=torch.float64)
-    for t in range(t_slots - 1, int(created.min()) - 1 if n_groups else t_slots, -1):
+    # no group moves from its deadline on: start at the latest slot one can move in
+    last = min(t_slots, int(deadline.max())) if n_groups else 0
+    for t in range(last - 1, int(created.min()) - 1 if n_groups else last, -1):
         live = torch.nonzero((created <= t) & (t < deadline)).squeeze(-1)  # only these groups can move at t
         nxt = torch.where((t + 1 < deadline[live])[:, None], value[live], -math.inf)
         options = nxt[:, receiver] - volume[live] * costs.per_gbit[t][None]  # [G_t, N, L + 2]
