@@ -285,15 +285,15 @@ def residual_routes(
 ) -> tuple[Routes, np.ndarray]:
     """A primal start where links or storage are scarce (``bound.residual_passes``): the sources routed in
     creation order, each on what the routes booked before it leave of the rows that are capacities (eq.
-    Storage at each slot's start, the env's acceptance rule, eq. Link: ``BOOKED``, at their bounds
-    ``row_hi``), as CGR books a contact's residual volume. The sources of one creation slot and volume are
+    Storage at each slot's start, the env's acceptance rule and eq. Link, at their bounds ``row_hi``), as
+    CGR books a contact's residual volume. The sources of one creation slot and volume are
     priced together by the pricing program (fewest slots, then fewest hops: ``fastest``) over the steps
     with room for a share of one of their missions, then booked one by one, each taking as much of its
     supply as its route has room for (missions are fractional in the relaxation); what does not fit is
     priced again on what is left, up to ``passes`` times. Energy is not booked: the master decides what the
     routes carry. Returns the routes and the missions booked on each: a point of the relaxation without its
     energy rows."""
-    t_slots, n_sats, n_choice = tables.feasible.shape
+    t_slots, n_sats = tables.feasible.shape[:2]
     tn = t_slots * n_sats
     booked = np.zeros(row_hi.shape[0], dtype=bool)
     for base in (cp.start, cp.accept, cp.link):
