@@ -1,0 +1,8 @@
+- scenario=k3
+- mode=burst
+- faults.intensity=0.25
+- algorithm=hicms
+- seed=0
+- +experiment=faults
+- eval.episodes=5
+- train.resume=True

@@ -1,0 +1,8 @@
+- scenario=k3
+- mode=burst
+- faults.intensity=0.25
+- algorithm=idms
+- seed=1
+- +experiment=faults
+- eval.episodes=5
+- train.resume=True
