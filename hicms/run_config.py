@@ -50,7 +50,7 @@ class TrainConfig:
     def validate(self, path: str) -> None:
         require(self.envs > 0, f"{path}.envs", self.envs, "must be a positive count")
         if self.episodes is not None:
-            require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be a positive count")
+            require(self.episodes >= 0, f"{path}.episodes", self.episodes, "must be a count >= 0")
             require_rounds(self.episodes, f"{path}.episodes", self.envs)
         require(
             self.checkpoint_every > 0,
@@ -220,6 +220,12 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
     )
     if spec.learned:
         require_rounds(spec.a2c.imitation_episodes, "algorithm.imitation_episodes", run.train.envs)
+        require(
+            run.train.episodes > 0 or spec.a2c.imitate != "none",
+            "train.episodes",
+            run.train.episodes,
+            "must be > 0 (0, behaviour cloning alone, only with an expert: algorithm.imitate)",
+        )
     from hicms.bound import BoundConfig
     from hicms.experiment import ExperimentConfig, experiment_config
 

@@ -106,6 +106,12 @@ def test_a_run_imitates_then_trains_and_records_the_expert(tmp_path, algorithm):
         ),
         (["algorithm.imitation_epochs=0"], r"algorithm.imitation_epochs=0: must be a count > 0"),
         (
+            ["algorithm.episodes=0"],
+            r"algorithm.episodes=0: must be > 0 \(0, behaviour cloning alone, only with",
+        ),
+        (["train.episodes=0"], r"train.episodes=0: must be > 0 \(0, behaviour cloning alone, only with"),
+        (["train.episodes=-2"], r"train.episodes=-2: must be a count >= 0"),
+        (
             ["algorithm.imitate=cgr", "algorithm.imitation_episodes=3"],
             "imitation_episodes=3: .* multiple of 2",
         ),
@@ -161,7 +167,31 @@ def test_a_resumed_imitating_run_equals_the_uninterrupted_one(tmp_path, small_pl
         [*SMALL, *expert, "train.episodes=4", "train.resume=true", f"train.out_dir={tmp_path / 'b'}"]
     )
     summary = train(rest, plan=small_plan)
-    assert summary["episodes"] == 4 and summary["imitation"]["episodes"] == []
+    assert summary["episodes"] == 4
+    a_summary = json.loads((tmp_path / "a" / "train_summary.json").read_text())
+    assert summary["imitation"] == a_summary["imitation"] and len(summary["imitation"]["episodes"]) == 2
+    a = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
+    b = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
+    assert a["history"] == b["history"]
+    for key in a["model"]:
+        assert torch.equal(a["model"][key], b["model"][key]), key
+
+
+def test_behaviour_cloning_alone_evaluates_the_cloned_policy_and_resumes_into_a2c(tmp_path, small_plan):
+    """``train.episodes=0`` with an expert: the run clones the expert, checkpoints and evaluates the cloned
+    policy; resumed with more episodes it trains them with A2C and ends where a run that never stopped does."""
+    expert = ["algorithm=icms", "algorithm.imitate=cgr", "algorithm.imitation_episodes=2"]
+    alone = train(
+        compose([*SMALL, *expert, "train.episodes=0", f"train.out_dir={tmp_path / 'b'}"]), plan=small_plan
+    )
+    assert alone["episodes"] == 0 and alone["updates"] == 0 and alone["history"] == []
+    assert len(alone["imitation"]["episodes"]) == 2
+    saved = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
+    assert saved["progress"]["rounds"] == 0 and saved["history"] == []
+    assert 0 < alone["eval"]["mean"]["mcr"] <= 1  # the cloned policy's evaluation
+    train(compose([*SMALL, *expert, "train.episodes=4", f"train.out_dir={tmp_path / 'a'}"]), plan=small_plan)
+    more = [*SMALL, *expert, "train.episodes=4", "train.resume=true", f"train.out_dir={tmp_path / 'b'}"]
+    assert train(compose(more), plan=small_plan)["episodes"] == 4
     a = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
     b = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
     assert a["history"] == b["history"]

@@ -69,7 +69,12 @@ class A2CConfig:
             value = getattr(self, name)
             require(0 < value <= 1, f"{path}.{name}", value, "a learning rate must lie in (0, 1]")
         require(self.minibatch_slots > 0, f"{path}.minibatch_slots", self.minibatch_slots, "must be > 0")
-        require(self.episodes > 0, f"{path}.episodes", self.episodes, "must be > 0")
+        require(
+            self.episodes > 0 or (self.episodes == 0 and self.imitate != "none"),
+            f"{path}.episodes",
+            self.episodes,
+            f"must be > 0 (0, behaviour cloning alone, only with an expert: {path}.imitate)",
+        )
         require(
             0.0 <= self.rmsprop_alpha < 1.0, f"{path}.rmsprop_alpha", self.rmsprop_alpha, "must lie in [0, 1)"
         )

@@ -575,6 +575,11 @@ class CmsEnv(EnvBase):
         """Seeds of the missions drawn at the last reset, one per batch entry (checkpoints store them)."""
         return self.draws.episode_seeds
 
+    @property
+    def next_episode_seeds(self) -> torch.Tensor:
+        """Seeds of the missions the next reset draws (a checkpoint taken before a fresh collector's reset)."""
+        return self.draws.next_seeds
+
     def restore_episode_seeds(self, seeds: torch.Tensor) -> None:
         """Make the next reset redraw the episode that ``seeds`` drew (resume after a checkpoint)."""
         self.draws.restore(seeds)

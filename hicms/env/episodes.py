@@ -102,6 +102,11 @@ class EpisodeDraws:
         """Seeds of the episodes drawn at the last reset."""
         return self.seeds - self.batch
 
+    @property
+    def next_seeds(self) -> torch.Tensor:
+        """Seeds of the episodes the next reset draws."""
+        return self.seeds.clone()
+
     def restore(self, seeds: torch.Tensor) -> None:
         """Make the next reset redraw the episodes that ``seeds`` drew."""
         self.seeds = seeds.clone().long()

@@ -97,7 +97,7 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
     rounds_total = run.train.rounds
 
     ckpt_path = run_dir / CHECKPOINT
-    rounds_done, updates, history, trained_s, log_rows = 0, 0, [], 0.0, {}
+    rounds_done, updates, history, trained_s, log_rows, imitation = 0, 0, [], 0.0, {}, []
     if payload is not None:
         learner.load_state_dict(payload["model"])
         learner.load_optimizer_state(payload["optimizer"])
@@ -107,14 +107,38 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
         trained_s = float(payload["progress"].get("train_s", 0.0))  # time of the interrupted session(s)
         history = payload["history"]
         log_rows = payload["progress"]["log_rows"]
+        imitation = payload.get(
+            "imitation", []
+        )  # the expert's episodes (absent before a checkpoint kept them)
     exp_name = f"{name}-{run.plan.scenario.name}-{run.env.mode.name}-s{seed}"
     trim_csv_logs(csv_scalar_dir(run_dir, exp_name), log_rows)
     log = RunLog(make_logger(cfg, run_dir, exp_name=exp_name), log_rows)
 
     started = time.perf_counter()
-    imitation = []
-    if payload is None and run.algorithm.a2c.imitate != "none":  # a checkpoint is written after it
+
+    def checkpoint(env_seeds: torch.Tensor) -> None:
+        save_checkpoint(
+            {
+                "meta": {"algorithm": name, "identity": identity, "logger": run.logger.backend},
+                "model": learner.state_dict(),
+                "optimizer": learner.optimizer_state(),
+                "torch_rng": torch.get_rng_state(),
+                "env_seeds": env_seeds,
+                "progress": {
+                    "rounds": rounds_done,
+                    "updates": updates,
+                    "train_s": trained_s + time.perf_counter() - started,
+                    "log_rows": log.flush(),
+                },
+                "history": history,
+                "imitation": imitation,
+            },
+            ckpt_path,
+        )
+
+    if payload is None and run.algorithm.a2c.imitate != "none":  # a resumed run has done it
         imitation = imitate(env, agent.learner, run, log)
+        checkpoint(env.next_episode_seeds)  # the A2C collector starts with a fresh reset
     remaining = rounds_total - rounds_done
     if remaining > 0:
         collector = window_collector(env, agent.policy, run, remaining * n_envs)
@@ -144,23 +168,7 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
             if bool(done[:, -1].all()):
                 rounds_done += 1
                 if rounds_done % run.train.checkpoint_every == 0 or rounds_done == rounds_total:
-                    save_checkpoint(
-                        {
-                            "meta": {"algorithm": name, "identity": identity, "logger": run.logger.backend},
-                            "model": learner.state_dict(),
-                            "optimizer": learner.optimizer_state(),
-                            "torch_rng": torch.get_rng_state(),
-                            "env_seeds": env.episode_seeds,
-                            "progress": {
-                                "rounds": rounds_done,
-                                "updates": updates,
-                                "train_s": trained_s + time.perf_counter() - started,
-                                "log_rows": log.flush(),
-                            },
-                            "history": history,
-                        },
-                        ckpt_path,
-                    )
+                    checkpoint(env.episode_seeds)  # the collector has reset the envs for the next round
         collector.shutdown()
         if bar is not None:
             bar.close()
@@ -177,7 +185,7 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
         "eval": result,
     }
     if run.algorithm.a2c.imitate != "none":
-        # the expert's episodes of this session (none when the run resumed after them)
+        # the expert's episodes, before the learner's first
         summary["imitation"] = {"expert": run.algorithm.a2c.imitate, "episodes": imitation}
     write_json({k: v for k, v in summary.items() if k != "eval"}, run_dir / "train_summary.json")
     log.finish()
