@@ -221,10 +221,10 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
     if spec.learned:
         require_rounds(spec.a2c.imitation_episodes, "algorithm.imitation_episodes", run.train.envs)
         require(
-            run.train.episodes > 0 or spec.a2c.imitate != "none",
+            run.train.episodes > 0 or spec.a2c.imitation_episodes > 0,
             "train.episodes",
             run.train.episodes,
-            "must be > 0 (0, behaviour cloning alone, only with an expert: algorithm.imitate)",
+            "must be > 0 (0, behaviour cloning alone, only with algorithm.imitation_episodes > 0)",
         )
     from hicms.bound import BoundConfig
     from hicms.experiment import ExperimentConfig, experiment_config

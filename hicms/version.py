@@ -30,6 +30,8 @@ IDENTITY_DEFAULTS = {
     "algorithm.imitate": "none",
     "algorithm.imitation_episodes": 0,
     "algorithm.imitation_epochs": 1,
+    "algorithm.kickstart_coef": 0.0,
+    "algorithm.kickstart_decay_episodes": 0,
 }
 
 

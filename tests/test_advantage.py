@@ -181,7 +181,7 @@ def test_store_forward_credit_reaches_the_decision_once_every_later_downlink_is_
         episode = env.rollout(24, agent.policy, break_when_any_done=False)
     learner: MultiStageA2C = agent.learner
     stepped = []
-    learner._step = lambda window, imitate=False: stepped.append(window) or {}
+    learner._step = lambda window, imitate=False, kickstart=0.0: stepped.append(window) or {}
     for i in range(4):
         learner.update(episode[:, 6 * i : 6 * (i + 1)])
         assert len(stepped) == (0, 1, 2, 4)[i]

@@ -8,12 +8,15 @@ import json
 import pytest
 import torch
 from conftest import SMALL
+from tensordict.nn import TensorDictSequential
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from hicms.algorithms.a2c import A2CConfig, MultiStageA2C
 from hicms.algorithms.cgr import CgrPolicy
+from hicms.algorithms.imitation import ExpertLabels
 from hicms.config import ConfigError, compose, shipped
 from hicms.env import make_env
+from hicms.env.structures import expert_entry
 from hicms.experiment.train import train
 from hicms.run_config import check_run
 
@@ -99,17 +102,23 @@ def test_a_run_imitates_then_trains_and_records_the_expert(tmp_path, algorithm):
     ("overrides", "message"),
     [
         (["algorithm.imitate=oracle", "algorithm.imitation_episodes=4"], "algorithm.imitate='oracle'"),
-        (["algorithm.imitate=cgr"], r"algorithm.imitation_episodes=0: must be > 0 with"),
+        (
+            ["algorithm.imitate=cgr"],
+            r"algorithm.imitation_episodes=0: must be > 0 with .* unless .*kickstart_coef",
+        ),
         (
             ["algorithm.imitation_episodes=4"],
-            r"algorithm.imitation_episodes=4: must be > 0 with .* 0 without",
+            r"algorithm.imitation_episodes=4: must be 0 without an expert",
         ),
         (["algorithm.imitation_epochs=0"], r"algorithm.imitation_epochs=0: must be a count > 0"),
         (
             ["algorithm.episodes=0"],
-            r"algorithm.episodes=0: must be > 0 \(0, behaviour cloning alone, only with",
+            r"algorithm.episodes=0: must be > 0 \(0, behaviour cloning alone, only with .*imitation_episodes > 0",
         ),
-        (["train.episodes=0"], r"train.episodes=0: must be > 0 \(0, behaviour cloning alone, only with"),
+        (
+            ["train.episodes=0"],
+            r"train.episodes=0: must be > 0 \(0, behaviour cloning alone, only with .*imitation_episodes > 0",
+        ),
         (["train.episodes=-2"], r"train.episodes=-2: must be a count >= 0"),
         (
             ["algorithm.imitate=cgr", "algorithm.imitation_episodes=3"],
@@ -197,3 +206,84 @@ def test_behaviour_cloning_alone_evaluates_the_cloned_policy_and_resumes_into_a2
     assert a["history"] == b["history"]
     for key in a["model"]:
         assert torch.equal(a["model"][key], b["model"][key]), key
+
+
+@pytest.mark.parametrize("structure", [FLAT, HIERARCHICAL], ids=["flat", "hierarchical"])
+def test_expert_labels_are_the_expert_s_choices_on_the_learner_s_states(structure):
+    """Appended to the learner's policy, ``ExpertLabels`` writes beside each action what the expert chooses
+    in that state (the learner's own actions untouched), and a CS's BMS label counts only where the
+    expert's TMS keeps to the own domain."""
+    env = make_env(cfg=compose(structure))
+    torch.manual_seed(0)
+    learner = MultiStageA2C(env.stages(), shipped(A2CConfig, "learner/a2c.yaml", key="algorithm"))
+    expert = CgrPolicy(env)
+    rollout = env.rollout(env.plan.n_slots, TensorDictSequential(learner.policy, ExpertLabels(expert)))
+    differs = 0
+    for t in range(env.plan.n_slots):
+        step = rollout[..., t]
+        chosen = expert(step.select(*expert.in_keys).clone())
+        for key in expert.out_keys:
+            assert torch.equal(step.get(expert_entry(key)), chosen.get(key)), (t, key)
+            differs += int((step.get(key) != chosen.get(key)).sum())
+        counts = step.get(expert_entry(("cs", "action"), "counts"))
+        if ("cs", "tms_action") in expert.out_keys:
+            assert torch.equal(counts, chosen.get(("cs", "tms_action")) == 0)
+        else:
+            assert bool(counts.all())
+    assert differs > 0  # the untrained learner acts on its own
+
+
+@pytest.mark.parametrize("structure", [FLAT, HIERARCHICAL], ids=["flat", "hierarchical"])
+def test_kickstarting_pulls_the_learner_to_the_expert_s_choices(structure):
+    """A2C steps whose loss holds the expert's cross-entropy on the learner's own states bring the actor's
+    most likely actions to the expert's; the same steps without it do not."""
+    env = make_env(cfg=compose(structure))
+    expert = CgrPolicy(env)
+    after = {}
+    for weight in (0.0, 5.0):
+        torch.manual_seed(0)
+        learner = MultiStageA2C(env.stages(), shipped(A2CConfig, "learner/a2c.yaml", key="algorithm"))
+        behaviour = TensorDictSequential(learner.policy, ExpertLabels(expert))
+        for episode in range(20):
+            torch.manual_seed(episode)
+            logs = learner.update(env.rollout(env.plan.n_slots, behaviour), kickstart=weight)
+        assert any(key.endswith("/kickstart_loss") for key in logs) == (weight > 0)
+        after[weight] = agreement(learner, expert, env, seed=99)
+    assert after[0.0]["all"] < 0.6 < 0.7 < after[5.0]["all"], after
+
+
+def test_the_kickstart_weight_decays_linearly_to_zero():
+    a2c = shipped(A2CConfig, "learner/a2c.yaml", key="algorithm", imitate="cgr", kickstart_coef=2.0)
+    assert [a2c.kickstart_weight(e) for e in (0, 10, 500)] == [2.0, 2.0, 2.0]
+    a2c = shipped(
+        A2CConfig,
+        "learner/a2c.yaml",
+        key="algorithm",
+        imitate="cgr",
+        kickstart_coef=2.0,
+        kickstart_decay_episodes=4,
+    )
+    assert [a2c.kickstart_weight(e) for e in range(6)] == [2.0, 1.5, 1.0, 0.5, 0.0, 0.0]
+
+
+def test_a_resumed_kickstarted_run_equals_the_uninterrupted_one(tmp_path, small_plan):
+    """Kickstarting without behaviour cloning before it: the labels and the weight's schedule (by A2C
+    episode) survive a resume."""
+    kick = [
+        "algorithm=hicms",
+        "algorithm.imitate=cgr",
+        "algorithm.kickstart_coef=1.0",
+        "algorithm.kickstart_decay_episodes=4",
+    ]
+    train(compose([*SMALL, *kick, "train.episodes=4", f"train.out_dir={tmp_path / 'a'}"]), plan=small_plan)
+    train(compose([*SMALL, *kick, "train.episodes=2", f"train.out_dir={tmp_path / 'b'}"]), plan=small_plan)
+    rest = [*SMALL, *kick, "train.episodes=4", "train.resume=true", f"train.out_dir={tmp_path / 'b'}"]
+    train(compose(rest), plan=small_plan)
+    a = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
+    b = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
+    assert a["history"] == b["history"]
+    for key in a["model"]:
+        assert torch.equal(a["model"][key], b["model"][key]), key
+    # the weight of each window by the A2C episodes before it: 1 for the first round's, 1 - 2 / 4 the second's
+    (logged,) = (tmp_path / "a" / "logs").rglob("kickstart_weight.csv")
+    assert sorted({float(line.split(",")[-1]) for line in logged.read_text().split()}) == [0.5, 1.0]

@@ -38,3 +38,9 @@ imitate: none
 imitation_episodes: 0
 # steps of each actor and critic on each window of the expert's (supervised: a window may serve many)
 imitation_epochs: 1
+# beyond the paper, kickstarting (Schmitt et al. 2018): during A2C each actor's loss also holds the
+# cross-entropy of the expert's (algorithm.imitate) choices on the states the learner visits, weighted
+# kickstart_coef at the first A2C episode and decaying linearly to 0 over kickstart_decay_episodes (0: kept
+# at kickstart_coef throughout); 0 leaves A2C as the paper's
+kickstart_coef: 0.0
+kickstart_decay_episodes: 0

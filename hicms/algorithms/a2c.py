@@ -62,6 +62,8 @@ class A2CConfig:
     imitate: str
     imitation_episodes: int
     imitation_epochs: int
+    kickstart_coef: float
+    kickstart_decay_episodes: int
 
     def validate(self, path: str) -> None:
         require(0.0 <= self.gamma < 1.0, f"{path}.gamma", self.gamma, "must lie in [0, 1)")
@@ -70,10 +72,10 @@ class A2CConfig:
             require(0 < value <= 1, f"{path}.{name}", value, "a learning rate must lie in (0, 1]")
         require(self.minibatch_slots > 0, f"{path}.minibatch_slots", self.minibatch_slots, "must be > 0")
         require(
-            self.episodes > 0 or (self.episodes == 0 and self.imitate != "none"),
+            self.episodes > 0 or (self.episodes == 0 and self.imitation_episodes > 0),
             f"{path}.episodes",
             self.episodes,
-            f"must be > 0 (0, behaviour cloning alone, only with an expert: {path}.imitate)",
+            f"must be > 0 (0, behaviour cloning alone, only with {path}.imitation_episodes > 0)",
         )
         require(
             0.0 <= self.rmsprop_alpha < 1.0, f"{path}.rmsprop_alpha", self.rmsprop_alpha, "must lie in [0, 1)"
@@ -101,11 +103,36 @@ class A2CConfig:
             "must be a count > 0",
         )
         require(
-            (self.imitate == "none") == (self.imitation_episodes == 0),
+            self.imitate != "none" or self.imitation_episodes == 0,
             f"{path}.imitation_episodes",
             self.imitation_episodes,
-            f"must be > 0 with {path}.imitate={self.imitate!r} and 0 without an expert",
+            f"must be 0 without an expert ({path}.imitate={self.imitate!r})",
         )
+        require(self.kickstart_coef >= 0, f"{path}.kickstart_coef", self.kickstart_coef, "must be >= 0")
+        require(
+            self.kickstart_decay_episodes >= 0,
+            f"{path}.kickstart_decay_episodes",
+            self.kickstart_decay_episodes,
+            "must be a count >= 0",
+        )
+        require(
+            self.imitate == "none" or self.imitation_episodes > 0 or self.kickstart_coef > 0,
+            f"{path}.imitation_episodes",
+            self.imitation_episodes,
+            f"must be > 0 with {path}.imitate={self.imitate!r}, unless {path}.kickstart_coef > 0",
+        )
+        require(
+            self.imitate != "none" or self.kickstart_coef == 0,
+            f"{path}.kickstart_coef",
+            self.kickstart_coef,
+            f"must be 0 without an expert to kickstart from ({path}.imitate)",
+        )
+
+    def kickstart_weight(self, episode: int) -> float:
+        """The expert's cross-entropy weight for A2C episode ``episode`` (0-based)."""
+        if self.kickstart_decay_episodes == 0:
+            return self.kickstart_coef
+        return self.kickstart_coef * max(0.0, 1.0 - episode / self.kickstart_decay_episodes)
 
 
 def advantage_estimator(stage: Stage, cfg: A2CConfig, value_network: TensorDictModule) -> ValueEstimatorBase:
@@ -156,7 +183,7 @@ class StageLearner(torch.nn.Module):
         self.critic_opt = torch.optim.RMSprop(self.critic.parameters(), lr=cfg.critic_lr, **rms)
         self.cfg = cfg
 
-    def losses(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+    def losses(self, batch: TensorDictBase, kickstart: bool = False) -> dict[str, torch.Tensor]:
         stage = self.stage
         with torch.no_grad():
             self.estimator(batch)
@@ -176,6 +203,12 @@ class StageLearner(torch.nn.Module):
         # behaviour cloning: the cross-entropy of the batch's actions (an expert's) under the actor
         imitation_loss = (-(log_prob * weight).flatten(0, -2).sum(0) / count).sum()
         entropy = (dist.entropy() * weight).flatten(0, -2).sum(0) / count
+        extra = {}
+        if kickstart:  # the cross-entropy of the expert's choices on the learner's own states
+            counts = batch.get(stage.expert_counts).float()  # [B, T, n], as the actions
+            expert_log_prob = dist.log_prob(batch.get(stage.expert_action))
+            labelled = counts.flatten(0, -2).sum(0).clamp_min(1.0)
+            extra["kickstart_loss"] = (-(expert_log_prob * counts).flatten(0, -2).sum(0) / labelled).sum()
         value = self.critic(batch).get(stage.entry("state_value"))[..., 0]
         critic_loss = (0.5 * ((target - value) ** 2 * weight).flatten(0, -2).sum(0) / count).sum()
         return {
@@ -184,16 +217,22 @@ class StageLearner(torch.nn.Module):
             "critic_loss": critic_loss,
             "entropy": entropy.mean(),
             "advantage": mean_advantage,  # before any standardisation
+            **extra,
         }
 
-    def update(self, batch: TensorDictBase, imitate: bool = False) -> dict[str, float]:
-        """One step of the actor (A2C's policy gradient, or with ``imitate`` the cross-entropy of the batch's
-        actions) and of the critic (towards the value target of the policy that acted, in both cases)."""
-        out = self.losses(batch)
+    def update(
+        self, batch: TensorDictBase, imitate: bool = False, kickstart: float = 0.0
+    ) -> dict[str, float]:
+        """One step of the actor (A2C's policy gradient, plus ``kickstart`` times the cross-entropy of the
+        expert's labels; or with ``imitate`` the cross-entropy of the batch's actions) and of the critic
+        (towards the value target of the policy that acted, in every case)."""
+        out = self.losses(batch, kickstart=kickstart > 0)
         if imitate:
             loss = out["imitation_loss"]
         else:
             loss = out["actor_loss"] - self.cfg.entropy_coef * out["entropy"] * self.stage.n_agents
+            if kickstart > 0:
+                loss = loss + kickstart * out["kickstart_loss"]
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(self.actor.parameters(), self.cfg.max_grad_norm)
@@ -245,7 +284,9 @@ class MultiStageA2C(torch.nn.Module):
         # collected windows whose decisions may still be paid a deferred relay credit
         self._pending: list[TensorDictBase] = []
 
-    def update(self, batch: TensorDictBase, imitate: bool = False) -> dict[str, float]:
+    def update(
+        self, batch: TensorDictBase, imitate: bool = False, kickstart: float = 0.0
+    ) -> dict[str, float]:
         """One A2C step per stage on each [B, T] window of transitions whose rewards are settled; returns the
         train/{group}/{stage}/... scalars of the last window stepped on (an empty dict if none was).
 
@@ -262,10 +303,11 @@ class MultiStageA2C(torch.nn.Module):
         With ``imitate`` the batch's actions are an expert's (``algorithm.imitate``): each actor takes
         ``algorithm.imitation_epochs`` steps towards them on each window (behaviour cloning, supervised, so a
         window may serve many steps) and each critic as many towards the expert's values, so A2C starts from
-        the expert's policy with a critic that knows it.
+        the expert's policy with a critic that knows it. With ``kickstart`` > 0 the batch also carries the
+        expert's labels (``ExpertLabels``) and each actor's A2C loss adds their cross-entropy so weighted.
         """
         if all(lr.stage.credit is None for lr in self.learners.values()):
-            return self._step(batch, imitate)
+            return self._step(batch, imitate, kickstart)
         self._pending.append(batch)
         ended = bool(batch.get(("next", "done"))[:, -1].all())
         lags = next(
@@ -275,7 +317,7 @@ class MultiStageA2C(torch.nn.Module):
         )
         logs: dict[str, float] = {}
         while self._pending and (ended or sum(w.shape[-1] for w in self._pending[1:]) >= lags):
-            logs = self._step(self._credited_first_window(), imitate)
+            logs = self._step(self._credited_first_window(), imitate, kickstart)
             self._pending.pop(0)
         return logs
 
@@ -294,13 +336,13 @@ class MultiStageA2C(torch.nn.Module):
             window.set(("next", *stage.reward), (reward + owed).clamp(-REWARD_CLIP, REWARD_CLIP))
         return window
 
-    def _step(self, batch: TensorDictBase, imitate: bool = False) -> dict[str, float]:
+    def _step(self, batch: TensorDictBase, imitate: bool = False, kickstart: float = 0.0) -> dict[str, float]:
         """One A2C (or imitation) step per stage on a [B, T] window of transitions."""
         logs = {}
         phase = "imitate" if imitate else "train"
         for learner in self.learners.values():
             for _ in range(learner.cfg.imitation_epochs if imitate else 1):
-                stepped = learner.update(batch, imitate)
+                stepped = learner.update(batch, imitate, kickstart)
             for name, value in stepped.items():
                 logs[f"{phase}/{learner.stage.group}/{learner.stage.name}/{name}"] = value
         return logs

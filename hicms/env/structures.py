@@ -121,3 +121,18 @@ class Stage:
 
     def entry(self, name: str) -> tuple[str, str]:
         return (self.group, f"{self.name}_{name}")
+
+    @property
+    def expert_action(self) -> tuple[str, str]:
+        return expert_entry(self.action)
+
+    @property
+    def expert_counts(self) -> tuple[str, str]:
+        return expert_entry(self.action, "counts")
+
+
+def expert_entry(action: tuple[str, str], suffix: str = "") -> tuple[str, str]:
+    """Where an expert's choice for the ``action`` entry lies beside the learner's (kickstarting), or with
+    ``suffix="counts"`` whether that choice takes effect (a CS's BMS choice only under its own domain)."""
+    group, name = action
+    return (group, f"expert_{name}" + (f"_{suffix}" if suffix else ""))

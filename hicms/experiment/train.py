@@ -15,9 +15,11 @@ from typing import Any
 import hydra
 import torch
 from omegaconf import DictConfig
+from tensordict.nn import TensorDictSequential
 from torchrl.collectors import Collector
 
 from hicms.algorithms import agent_for
+from hicms.algorithms.imitation import ExpertLabels, make_expert
 from hicms.atomic import remove_stale_temps, write_json
 from hicms.checkpoint import CheckpointError, check_resume, load_checkpoint, run_identity, save_checkpoint
 from hicms.cli import hydra_task, run_entry_point
@@ -139,12 +141,19 @@ def train(cfg: Any, plan: ContactPlan | None = None, run: RunConfig | None = Non
     if payload is None and run.algorithm.a2c.imitate != "none":  # a resumed run has done it
         imitation = imitate(env, agent.learner, run, log)
         checkpoint(env.next_episode_seeds)  # the A2C collector starts with a fresh reset
+    a2c = run.algorithm.a2c
+    behaviour = agent.policy
+    if a2c.kickstart_coef > 0:  # every transition also carries the expert's choice
+        behaviour = TensorDictSequential(agent.policy, ExpertLabels(make_expert(env, a2c.imitate)))
     remaining = rounds_total - rounds_done
     if remaining > 0:
-        collector = window_collector(env, agent.policy, run, remaining * n_envs)
+        collector = window_collector(env, behaviour, run, remaining * n_envs)
         bar = _progress(run, rounds_total * n_envs, rounds_done * n_envs)
         for batch in collector:
-            logs = learner.update(batch)
+            kickstart = a2c.kickstart_weight(len(history))
+            logs = learner.update(batch, kickstart=kickstart)
+            if kickstart > 0:
+                logs["train/kickstart_weight"] = kickstart
             updates += 1
             done = batch["next", "done"][..., 0]
             for b, t in torch.nonzero(done).tolist():
@@ -196,10 +205,8 @@ def imitate(env, learner, run: RunConfig, log: RunLog) -> list[dict]:
     """Behaviour cloning before A2C (``algorithm.imitate``, beyond the paper): the expert drives the training
     envs for ``algorithm.imitation_episodes`` episodes and the learner takes an imitation step on each window
     they collect. Returns the expert's episodes (their final MCR and completions)."""
-    from hicms.algorithms.cgr import CgrPolicy
-
     a2c = run.algorithm.a2c
-    expert = CgrPolicy(env, knows_stations=a2c.imitate == "cgr_station")
+    expert = make_expert(env, a2c.imitate)
     collector = window_collector(env, expert, run, a2c.imitation_episodes)
     episodes: list[dict] = []
     for step, batch in enumerate(collector):
