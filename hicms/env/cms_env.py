@@ -1,13 +1,7 @@
 """``CmsEnv``: the paper's cross-domain mission scheduling as a batched multi-agent TorchRL environment.
 
-Agents are satellites in two groups, ``cs`` (cross-domain satellites) and ``ncs``; every entry follows TorchRL's
-multi-agent layout: ``(group, "observation")`` [B, n, 4, E] (feature type x entity: own state first, then the
-relays), ``(group, "action_mask")``, ``(group, "action")``, ``(group, "reward")`` [B, n, 1], and for the
-hierarchical structure ``("cs", "tms_observation")``, ``("cs", "tms_action_mask")``, ``("cs", "tms_action")``,
-``("cs", "tms_reward")`` and ``("cs", "bms_active")`` (False where the TMS stage sent over an IDL, so the BMS
-action had no effect). Under ``env.relay_credit=store_forward`` each group also has ``(group, "deferred_credit")``
-[B, n, L]: the relay credit this slot's downlinks paid to the agent's relay decision of l = 1..L slots ago (in
-reward units; the learner adds it to that decision's reward). Episode metrics are under ``"metrics"``.
+Agents are satellites in two groups, ``cs`` (cross-domain satellites) and ``ncs``, in TorchRL's multi-agent
+layout; the entries, specs and decision stages are ``hicms.env.layout``'s.
 
 Example:
     >>> from hicms.env import make_env
@@ -24,22 +18,19 @@ from typing import Any
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.data import Binary, Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from hicms.config import ConfigError, EnvSetup, PlanConfig, compose, env_setup, integer_key, plan_config
 from hicms.env import dynamics, structures
 from hicms.env.episodes import EpisodeDraws, MissionBatch, stack_pools
 from hicms.env.faults import EpisodeFaults, realize
+from hicms.env.layout import COUNTERS, GROUPS, SLOT_COUNTERS, EnvLayout
 from hicms.env.observations import Observer
 from hicms.env.routes import StationAwareRoutes, delivery_slot, earliest_delivery
 from hicms.env.tables import LinkTables, StaticTables, at_slot, build_tables
 from hicms.missions import mission_classes
 from hicms.network.contact_plan import ContactPlan, build_contact_plan
 
-GROUPS = ("cs", "ncs")
-COUNTERS = ("generated", "completed", "completed_common", "completed_burst", "expired", "dropped")
-SLOT_COUNTERS = ("slot_generated", "slot_completed", "slot_expired", "slot_dropped")
 REWARD_CLIP = 2.0  # rewards are clipped to [-REWARD_CLIP, REWARD_CLIP] in reward_scale_gbit units
 
 
@@ -130,7 +121,21 @@ class CmsEnv(EnvBase):
             self._station_routes = StationAwareRoutes(self.tables, self.plan.sgl_visible, self._routes)
         self._state: TensorDict | None = None
         self._used: int | None = None  # the mission buffer's used-column bound (dynamics.used_width)
-        self._make_specs()
+        self.layout = EnvLayout(
+            group_sizes={g: len(idx) for g, idx in self.group_index.items()},
+            structure=self.structure,
+            n_aux=self.n_aux,
+            n_relays=self.n_relays,
+            n_features=len(self.features),
+            tms_state=setup.env.tms_state,
+            n_domains=plan.n_domains,
+            credit_lags=self.credit_lags if self._deferred_credit else None,
+        )
+        specs = self.layout.specs()
+        self.full_observation_spec_unbatched = specs["observation"]
+        self.full_action_spec_unbatched = specs["action"]
+        self.full_reward_spec_unbatched = specs["reward"]
+        self.full_done_spec_unbatched = specs["done"]
         self._build_observation_tables()
         self.set_seed(seed)
 
@@ -138,75 +143,6 @@ class CmsEnv(EnvBase):
     def _sgl_reference_rate(self) -> float:
         rates = self.plan.sgl_rate_mbps[self.plan.sgl_visible]
         return float(rates.max()) if rates.numel() else 1.0
-
-    def _action_sizes(self) -> dict[str, int]:
-        flat = self.n_relays + 2
-        return {
-            "cs": flat if self.structure == "flat" else structures.BMS_ACTIONS,
-            "ncs": structures.BMS_ACTIONS,
-        }
-
-    def _tms_entities(self) -> int:
-        """TMS entities: [own state,] the mean of the BMS joint state, then one per IDL partner."""
-        return (2 if self.setup.env.tms_state == "own_and_mean" else 1) + self.n_aux
-
-    def _entities(self, group: str) -> int:
-        own = structures.OWN_DOMAIN_CHOICES
-        return own + self.n_aux if (group == "cs" and self.structure == "flat") else own
-
-    def _make_specs(self) -> None:
-        k = self.plan.n_domains
-        obs, act, rew, done = {}, {}, {}, {}
-        sizes = self._action_sizes()
-        f = len(self.features)
-        for g in GROUPS:
-            n = len(self.group_index[g])
-            entries = {
-                "observation": Bounded(0.0, 2.0, (n, f, self._entities(g)), dtype=torch.float32),
-                "action_mask": Binary(n=sizes[g], shape=(n, sizes[g]), dtype=torch.bool),
-            }
-            actions = {"action": Categorical(sizes[g], shape=(n,), dtype=torch.long)}
-            rewards = {"reward": Unbounded((n, 1), dtype=torch.float32)}
-            if self._deferred_credit:
-                rewards["deferred_credit"] = Unbounded((n, self.credit_lags), dtype=torch.float32)
-            if g == "cs" and self.structure == "hierarchical":
-                entries["tms_observation"] = Bounded(
-                    0.0, 2.0, (n, f, self._tms_entities()), dtype=torch.float32
-                )
-                entries["tms_action_mask"] = Binary(
-                    n=self.n_aux + 2, shape=(n, self.n_aux + 2), dtype=torch.bool
-                )
-                entries["bms_active"] = Binary(n=1, shape=(n, 1), dtype=torch.bool)
-                actions["tms_action"] = Categorical(self.n_aux + 2, shape=(n,), dtype=torch.long)
-                rewards["tms_reward"] = Unbounded((n, 1), dtype=torch.float32)
-            obs[g] = Composite(entries, shape=(n,))
-            act[g] = Composite(actions, shape=(n,))
-            rew[g] = Composite(rewards, shape=(n,))
-            done[g] = Composite(
-                {
-                    key: Categorical(2, (n, 1), dtype=torch.bool)
-                    for key in ("done", "terminated", "truncated")
-                },
-                shape=(n,),
-            )
-        count = lambda *shape: Unbounded(shape, dtype=torch.long)  # noqa: E731
-        metrics = {name: count() for name in COUNTERS + SLOT_COUNTERS + ("stored",)}
-        metrics.update(
-            generated_by_origin=count(k),
-            completed_by_origin=count(k),
-            completed_by_deliverer=count(k),
-            completed_matrix=count(k, k),
-            mcr=Unbounded((), dtype=torch.float32),
-            cm_share_by_deliverer=Unbounded((k,)),
-            slot=count(),
-        )
-        obs["metrics"] = Composite(metrics)
-        for key in ("done", "terminated", "truncated"):
-            done[key] = Categorical(2, (1,), dtype=torch.bool)
-        self.full_observation_spec_unbatched = Composite(obs)
-        self.full_action_spec_unbatched = Composite(act)
-        self.full_reward_spec_unbatched = Composite(rew)
-        self.full_done_spec_unbatched = Composite(done)
 
     @property
     def credit_lags(self) -> int:
@@ -528,47 +464,7 @@ class CmsEnv(EnvBase):
 
     def stages(self) -> list[structures.Stage]:
         """Decision stages in decision order: the CSs' TMS (hierarchical only), then each group's BMS."""
-        out = []
-        sizes = self._action_sizes()
-        for g in GROUPS:
-            n = len(self.group_index[g])
-            # both stages of a CS made its relay decision, so both are paid its deferred credit
-            credit = (g, "deferred_credit") if self._deferred_credit else None
-            if g == "cs" and self.structure == "hierarchical":
-                out.append(
-                    structures.Stage(
-                        g,
-                        "tms",
-                        n,
-                        self._tms_entities(),
-                        self.n_aux + 2,
-                        (g, "tms_observation"),
-                        (g, "tms_action_mask"),
-                        (g, "tms_action"),
-                        (g, "tms_reward"),
-                        None,
-                        credit,
-                        len(self.features),
-                    )
-                )
-            active = (g, "bms_active") if (g == "cs" and self.structure == "hierarchical") else None
-            out.append(
-                structures.Stage(
-                    g,
-                    "bms",
-                    n,
-                    self._entities(g),
-                    sizes[g],
-                    (g, "observation"),
-                    (g, "action_mask"),
-                    (g, "action"),
-                    (g, "reward"),
-                    active,
-                    credit,
-                    len(self.features),
-                )
-            )
-        return out
+        return self.layout.stages()
 
     @property
     def episode_seeds(self) -> torch.Tensor:

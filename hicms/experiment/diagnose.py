@@ -20,7 +20,8 @@ from omegaconf import DictConfig
 from hicms.atomic import write_json
 from hicms.cli import hydra_task, run_entry_point
 from hicms.config import CONF_DIR
-from hicms.env.cms_env import GROUPS, CmsEnv
+from hicms.env.cms_env import CmsEnv
+from hicms.env.layout import GROUPS
 from hicms.env.structures import BMS_ACTIONS
 from hicms.experiment.evaluate import VIEWS, load_policy, make_eval_env, run_episodes
 from hicms.run_config import RunConfig, apply_runtime, check_run, writable_file
