@@ -24,6 +24,7 @@ from hicms.bound.program import (
     as_numpy,
     col_term,
     highs_solver,
+    link_gbit,
     mission_sources,
     pass_program,
     row_term,
@@ -237,7 +238,7 @@ def link_prices(
     t_slots, n_sats = tables.feasible.shape[:2]
     first = pricing.cp.link - sources.n_sources
     link = slice(first, first + t_slots * n_sats)
-    link_gbit = as_numpy(tables.rate_mbps) * tables.slot_s / 1e3
+    capacity = link_gbit(tables)
     wait = tables.n_relays + 1
     y = np.zeros(pricing.lo.shape[0])
     best_y, best, scale, stale = y.copy(), math.inf, 1.0, 0
@@ -260,7 +261,7 @@ def link_prices(
         gbit = (sources.count * sources.g_volume[sources.group])[positive][routes.route[sent]]
         t, n = routes.t[sent], routes.n[sent]
         used = np.bincount(
-            t * n_sats + n, weights=gbit / link_gbit[t, n, routes.c[sent]], minlength=t_slots * n_sats
+            t * n_sats + n, weights=gbit / capacity[t, n, routes.c[sent]], minlength=t_slots * n_sats
         )
         grad = 1.0 - used
         grad[(y[link] <= 0) & (grad > 0)] = 0.0  # the projection onto y >= 0

@@ -30,6 +30,11 @@ def as_numpy(x: torch.Tensor) -> np.ndarray:
     return out.astype(np.float64) if x.dtype.is_floating_point else out
 
 
+def link_gbit(tables: StaticTables) -> np.ndarray:
+    """[T, N, L+2] what each choice can move in one slot (eq. Link's capacity), 0 where infeasible."""
+    return as_numpy(tables.rate_mbps) * tables.slot_s / 1e3
+
+
 @dataclass
 class BoundConfig:
     """The ``bound:`` section of conf/config.yaml, which holds its values and their meaning
@@ -339,6 +344,7 @@ def step_entries(
     """
     n_relays = tables.n_relays
     rate = as_numpy(tables.rate_mbps)[t, n, choice]
+    capacity = link_gbit(tables)[t, n, choice]
     target = as_numpy(tables.choice_target)[n, choice]
     down, wait = choice == 0, choice == n_relays + 1
     relay = ~down & ~wait
@@ -349,7 +355,7 @@ def step_entries(
         (idx, cp.row(cp.start, t, n), volume),
         (idx[~down], cp.row(cp.accept, t, n)[~down], volume[~down]),
         (idx[relay], cp.row(cp.accept, t[relay], target[relay]), volume[relay]),
-        (idx[~wait], cp.row(cp.link, t, n)[~wait], (volume / (safe_rate * tables.slot_s / 1e3))[~wait]),
+        (idx[~wait], cp.row(cp.link, t, n)[~wait], volume[~wait] / capacity[~wait]),
         (idx[~wait], cp.row(cp.spend, t, n)[~wait], (volume * tx_w / safe_rate)[~wait]),
         (idx[relay], cp.row(cp.spend, t[relay], target[relay]), (volume * tables.rx_w / safe_rate)[relay]),
     ]
