@@ -1,0 +1,9 @@
+- scenario=k3
+- mode=common
+- faults.intensity=1
+- algorithm=icms
+- seed=0
+- +experiment=faults
+- +variant=kickstart_cgr_station
+- eval.episodes=5
+- train.resume=True
