@@ -1,0 +1,6 @@
+- algorithm=bts
+- mode.burst.rate_per_sat_slot=0.05
+- seed=0
+- +experiment=burst_rate
+- eval.episodes=5
+- train.resume=True

@@ -1,0 +1,7 @@
+- algorithm=ncms
+- mode.burst.survival_slots=1
+- seed=1
+- +experiment=burst_survival
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs/runs-next

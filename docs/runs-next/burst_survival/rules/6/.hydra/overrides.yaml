@@ -1,0 +1,7 @@
+- algorithm=bts
+- mode.burst.survival_slots=3
+- seed=0
+- +experiment=burst_survival
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs/runs-next

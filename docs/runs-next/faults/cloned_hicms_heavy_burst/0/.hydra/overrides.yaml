@@ -1,0 +1,10 @@
+- scenario=k3
+- mode=burst
+- faults.intensity=1
+- algorithm=hicms
+- seed=0
+- +experiment=faults
+- +variant=kickstart_cgr_station
+- eval.episodes=5
+- train.resume=True
+- algorithm.episodes=0
