@@ -1,0 +1,7 @@
+- scenario=k3
+- mode=burst
+- +variant=combined
+- seed=1
+- +experiment=ablation_k3
+- eval.episodes=5
+- train.resume=True
