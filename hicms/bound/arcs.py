@@ -21,13 +21,13 @@ from hicms.bound.program import (
     certified_bound,
     group_missions,
     highs_solver,
-    link_gbit,
     pass_program,
     step_entries,
     window_slots,
 )
 from hicms.env.tables import StaticTables
 from hicms.missions import MissionClass
+from hicms.physics.links import slot_volume_gbit
 
 
 def arc_program(
@@ -67,7 +67,11 @@ def arc_program(
     fg, ft, fn, fc = (np.concatenate(a) for a in (fg, ft, fn, fc))
     volume = groups.volume_gbit[fg]
     down = fc == 0
-    capacity = np.where(fc == n_relays + 1, storage[fn], link_gbit(tables)[ft, fn, fc])
+    capacity = np.where(
+        fc == n_relays + 1,
+        storage[fn],
+        slot_volume_gbit(as_numpy(tables.rate_mbps)[ft, fn, fc], tables.slot_s),
+    )
     fits = capacity / volume
     hi = np.minimum(groups.count[fg], np.floor(fits + 1e-9) if integer else fits)
     col = b.add_cols("flow", np.zeros(fg.shape[0]), hi, cost=down.astype(np.float64), integer=integer)
@@ -96,7 +100,7 @@ def _exact_link(
     used = np.zeros(tables.feasible[:, :, :-1].shape, dtype=bool)
     sent = fc <= tables.n_relays
     used[ft[sent], fn[sent], fc[sent]] = True
-    capacity = link_gbit(tables)[:, :, :-1]
+    capacity = slot_volume_gbit(as_numpy(tables.rate_mbps[:, :, :-1]), tables.slot_s)
     ut, un, uc = np.nonzero(used)
     n_sats = used.shape[1]
     u = b.add_cols("u", np.zeros(ut.shape[0]), np.ones(ut.shape[0]), integer=True)

@@ -24,7 +24,6 @@ from hicms.bound.program import (
     as_numpy,
     col_term,
     highs_solver,
-    link_gbit,
     mission_sources,
     pass_program,
     row_term,
@@ -34,6 +33,7 @@ from hicms.bound.program import (
 from hicms.env.routes import one_intra_op_thread
 from hicms.env.tables import StaticTables
 from hicms.missions import MissionClass
+from hicms.physics.links import slot_volume_gbit
 
 
 @dataclass
@@ -238,7 +238,7 @@ def link_prices(
     t_slots, n_sats = tables.feasible.shape[:2]
     first = pricing.cp.link - sources.n_sources
     link = slice(first, first + t_slots * n_sats)
-    capacity = link_gbit(tables)
+    capacity = slot_volume_gbit(as_numpy(tables.rate_mbps), tables.slot_s)
     wait = tables.n_relays + 1
     y = np.zeros(pricing.lo.shape[0])
     best_y, best, scale, stale = y.copy(), math.inf, 1.0, 0

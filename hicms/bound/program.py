@@ -17,6 +17,7 @@ from hicms.config import require
 from hicms.env.routes import earliest_delivery
 from hicms.env.tables import StaticTables
 from hicms.missions import MissionClass
+from hicms.physics.links import slot_volume_gbit
 
 METHODS = ("paths", "arcs")
 SOLVERS = ("ipx", "ipm", "simplex", "pdlp", "choose")
@@ -28,11 +29,6 @@ def as_numpy(x: torch.Tensor) -> np.ndarray:
     """A CPU numpy copy, float64 for floating tensors."""
     out = x.detach().cpu().numpy()
     return out.astype(np.float64) if x.dtype.is_floating_point else out
-
-
-def link_gbit(tables: StaticTables) -> np.ndarray:
-    """[T, N, L+2] what each choice can move in one slot (eq. Link's capacity), 0 where infeasible."""
-    return as_numpy(tables.rate_mbps) * tables.slot_s / 1e3
 
 
 @dataclass
@@ -344,7 +340,7 @@ def step_entries(
     """
     n_relays = tables.n_relays
     rate = as_numpy(tables.rate_mbps)[t, n, choice]
-    capacity = link_gbit(tables)[t, n, choice]
+    capacity = slot_volume_gbit(rate, tables.slot_s)
     target = as_numpy(tables.choice_target)[n, choice]
     down, wait = choice == 0, choice == n_relays + 1
     relay = ~down & ~wait

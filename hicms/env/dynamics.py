@@ -24,6 +24,7 @@ from tensordict import TensorDict
 
 from hicms.env.admission import UNITS, Cost, at_entries, in_order_within, queues_within, segmented_cumsum
 from hicms.env.tables import LinkTables, StaticTables, at_slot
+from hicms.physics.links import slot_volume_gbit
 
 FREE_DEADLINE = (
     1 << 40
@@ -381,7 +382,7 @@ def step_slot(
     tx_w = torch.where(is_down, tables.sgl_tx_w, tables.isl_tx_w)
     headroom_j = (battery - tables.nominal_j - tables.battery_min).clamp_min(0.0)
     energy_gbit = headroom_j / tx_w.clamp_min(1e-12) * rate / 1e3
-    capacity_gbit = rate * tables.slot_s / 1e3
+    capacity_gbit = slot_volume_gbit(rate, tables.slot_s)
     # masks applied as products, exact because every factor is finite (rates are never NaN: the tables fill
     # unset rates with 0): torch.where is slow on CPU
     send_limit = torch.minimum(capacity_gbit.double(), energy_gbit * (1 - 1e-9)) * sending

@@ -10,6 +10,12 @@ import torch
 from hicms.physics.constants import BOLTZMANN_J_K, SPEED_OF_LIGHT_KM_S
 
 
+def slot_volume_gbit(rate_mbps, slot_s: float):
+    """Gbit a link at ``rate_mbps`` moves in one slot (eq. Link's capacity); a torch tensor or a numpy array,
+    so that the env's step and the LP bound read the same capacity."""
+    return rate_mbps * slot_s / 1e3
+
+
 def geocentric_angle_rad(r1: torch.Tensor, r2: torch.Tensor) -> torch.Tensor:
     """Angle at the Earth's centre between position vectors [..., 3] (atan2 form: exact at small angles)."""
     cross = torch.linalg.vector_norm(torch.linalg.cross(r1, r2), dim=-1)
