@@ -330,7 +330,7 @@ def test_ablation_variants_set_what_they_name(tmp_path):
         and sweeps["mode"] == ["common", "burst"]
         and sweeps["seed"] == ["0", "1", "2"]
     )
-    assert len(jobs) == 16 * 2 * 3
+    assert len(jobs) == 15 * 2 * 3
     keys = ("algorithm.name", "env.relay_credit", "env.tms_aux_when", "algorithm.advantage")
     keys += ("algorithm.normalize_advantage", "train.envs")
     today = ("hicms", "unconditional", "always", "td0", False, 4)
@@ -351,7 +351,6 @@ def test_ablation_variants_set_what_they_name(tmp_path):
         "idms_credit_store_forward": ("idms", "store_forward", "no_station", *today[3:]),
         "store_forward_no_station_gae": ("hicms", "store_forward", "no_station", "gae", False, 4),
         "icms_credit_store_forward_gae": ("icms", "store_forward", "no_station", "gae", False, 4),
-        "idms_credit_store_forward_gae": ("idms", "store_forward", "no_station", "gae", False, 4),
     }
     assert sweeps["+variant"] == list(expected)
     point = ["+experiment=ablation_k3", "scenario=k3", "mode=common", "seed=0"]
