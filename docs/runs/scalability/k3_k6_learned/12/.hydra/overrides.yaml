@@ -1,8 +1,0 @@
-- scenario=k3
-- mode=burst
-- algorithm=idms
-- seed=0
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True
-- train.reuse_from=/work/main/docs/runs

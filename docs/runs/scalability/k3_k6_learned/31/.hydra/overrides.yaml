@@ -1,8 +1,0 @@
-- scenario=k6
-- mode=burst
-- algorithm=idms
-- seed=1
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True
-- train.reuse_from=/work/main/docs/runs

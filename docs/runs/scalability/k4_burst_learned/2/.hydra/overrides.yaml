@@ -1,8 +1,0 @@
-- scenario=k4
-- mode=burst
-- algorithm=hicms
-- seed=2
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True
-- train.reuse_from=/work/main/docs/runs

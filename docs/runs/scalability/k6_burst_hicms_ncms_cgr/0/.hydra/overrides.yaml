@@ -1,7 +1,0 @@
-- scenario=k6
-- mode=burst
-- algorithm=hicms
-- seed=0
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True

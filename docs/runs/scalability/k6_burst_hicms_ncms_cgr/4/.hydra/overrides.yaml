@@ -1,7 +1,0 @@
-- scenario=k6
-- mode=burst
-- algorithm=ncms
-- seed=1
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True

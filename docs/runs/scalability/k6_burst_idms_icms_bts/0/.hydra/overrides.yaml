@@ -1,7 +1,0 @@
-- scenario=k6
-- mode=burst
-- algorithm=idms
-- seed=0
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True

@@ -1,7 +1,0 @@
-- scenario=k6
-- mode=common
-- algorithm=ncms
-- seed=2
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True

@@ -1,7 +1,0 @@
-- scenario=k6
-- mode=common
-- algorithm=icms
-- seed=2
-- +experiment=scalability
-- eval.episodes=5
-- train.resume=True
