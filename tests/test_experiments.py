@@ -385,6 +385,42 @@ def test_ablation_variants_set_what_they_name(tmp_path):
     assert "ablation_k3.png" in summary["files"]["png"]
 
 
+def test_a_crowded_training_curve_plot_names_every_series_of_every_panel(tmp_path, monkeypatch):
+    """The archived K = 3 ablation has more series than fit in a panel, some in one mode only: each gets its
+    own colour and one legend beside the plots lists them all, in the report's series order."""
+    from matplotlib.figure import Figure
+
+    from hicms.report.plots import MAX_SERIES_INSIDE
+
+    saved = {}
+    original = Figure.savefig
+
+    def capture(fig, fh, **kwargs):
+        saved[Path(fh.name).name] = fig
+        return original(fig, fh, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", capture)
+    shutil.copytree(
+        Path(__file__).resolve().parent.parent / "docs" / "runs" / "ablation_k3", tmp_path / "runs"
+    )
+    make_report(tmp_path / "runs", tmp_path / "report")
+    figure = next(fig for name, fig in saved.items() if "ablation_k3.png" in name)
+    lines = {
+        line.get_label(): line
+        for ax in figure.axes
+        for line in ax.get_lines()
+        if not line.get_label().startswith("_")
+    }
+    common, burst = ({line.get_label() for line in ax.get_lines()} for ax in figure.axes)
+    assert len(lines) > MAX_SERIES_INSIDE and common - burst  # crowded, and a series of one panel only
+    legends = [ax.get_legend() for ax in figure.axes if ax.get_legend() is not None]
+    assert len(legends) == 1
+    named = [text.get_text() for text in legends[0].get_texts()]
+    assert sorted(named) == sorted(lines) and len(named) == len(set(named))
+    colours = {lines[name].get_color() for name in named}
+    assert len(colours) == len(named)
+
+
 def test_the_faults_sweep_spans_none_to_heavy_and_reports_its_points(tmp_path):
     """Intensity 0 is the fault-free network (the scalability table's K = 3 jobs, reused), 1 the heavy
     preset; a tiny run of two algorithms at two intensities goes through the report as one x axis."""

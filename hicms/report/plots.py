@@ -28,6 +28,21 @@ def _color(algorithm: str | None):
     return palette[index % len(palette)]
 
 
+MAX_SERIES_INSIDE = 6
+
+
+def _series_color(k: int):
+    import matplotlib
+
+    palette = matplotlib.colormaps["tab20"].colors
+    return palette[k % len(palette)]
+
+
+def _line_style(algorithm: str | None) -> str:
+    styles = ["-", "--", ":", "-."]
+    return styles[ALGORITHMS.index(algorithm) % len(styles)] if algorithm in ALGORITHMS else "-"
+
+
 def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) -> int:
     """One PNG: a row per panel, a column per metric, a line per series with its 95 % band over seeds.
     Returns how many incomplete cells it leaves out."""
@@ -45,6 +60,9 @@ def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) 
     xs = sort_values({hashable(c.x) for c in cells})
     categorical = not exp.curve and not all(isinstance(v, int | float) for v in xs)
     left_out = sum(not c.complete for c in cells)
+    # past a handful of series an algorithm's colour and four line styles no longer tell them apart: then each
+    # series gets its own colour, the algorithm its line style, and the legend goes beside the plots
+    many = len(series_order(cells)) > MAX_SERIES_INSIDE
     for row, panel in enumerate(panels):
         for col, metric in enumerate(metrics):
             ax = axes[0][row] if side else axes[row][col]
@@ -52,8 +70,11 @@ def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) 
                 mine = [c for c in cells if c.series == series and same_value(c.panel, panel) and c.complete]
                 if not mine:
                     continue
-                color = _color(mine[0].algorithm)
-                ls = ["-", "--", ":", "-."][k % 4] if mine[0].extras else "-"
+                if many:
+                    color, ls = _series_color(k), _line_style(mine[0].algorithm)
+                else:
+                    color = _color(mine[0].algorithm)
+                    ls = ["-", "--", ":", "-."][k % 4] if mine[0].extras else "-"
                 if exp.curve:
                     mean, ci = curve_stats(mine[0], metric)
                     x = list(range(len(mean)))
@@ -90,11 +111,26 @@ def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) 
                 name = (exp.spec.get("panel") or "panel").removesuffix(".name")
                 ax.set_title(f"{name}: {panel}", fontsize=9)
             ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=8)
+    if many:  # every panel's series, some of which only one panel has
+        handles = {}
+        for ax in axes.flat:
+            for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+                handles.setdefault(label, handle)
+        order = [s for s in series_order(cells) if s in handles]
+        axes[0][-1].legend(
+            [handles[s] for s in order],
+            order,
+            fontsize=8,
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            borderaxespad=0.0,
+        )
+    else:
+        axes[0][0].legend(fontsize=8)
     note = f" ({left_out} incomplete {'point' if left_out == 1 else 'points'} not drawn)" if left_out else ""
     fig.suptitle(f"{title}{note}", fontsize=10)
     fig.tight_layout()
     with atomic_open(path, "wb") as fh:
-        fig.savefig(fh, dpi=120, format="png")
+        fig.savefig(fh, dpi=120, format="png", **({"bbox_inches": "tight"} if many else {}))
     plt.close(fig)
     return left_out
