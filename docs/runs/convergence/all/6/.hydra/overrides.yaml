@@ -1,0 +1,7 @@
+- algorithm=idms
+- mode=common
+- seed=0
+- +experiment=convergence
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs/runs/scalability
