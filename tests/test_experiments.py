@@ -521,7 +521,7 @@ def test_sweep_jobs_follow_the_command_line_and_pending_jobs_the_archive(tmp_pat
     assert report_main([str(tmp_path / "archive"), "--pending", "ablation_k3", "--override=mode=common"]) == 0
     table = capsys.readouterr().out
     assert "+variant=icms_today 3, +variant=idms_credit_store_forward 3," in table
-    assert "| ablation_k3 | 39 | 0 | 39 |" in table
+    assert "| ablation_k3 | 45 | 0 | 45 |" in table
 
 
 def test_the_bounds_options_are_no_part_of_a_jobs_identity():
