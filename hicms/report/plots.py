@@ -125,7 +125,7 @@ def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) 
             bbox_to_anchor=(1.02, 1.0),
             borderaxespad=0.0,
         )
-    else:
+    elif axes[0][0].get_legend_handles_labels()[0]:  # a plot whose every cell is incomplete has no series
         axes[0][0].legend(fontsize=8)
     note = f" ({left_out} incomplete {'point' if left_out == 1 else 'points'} not drawn)" if left_out else ""
     fig.suptitle(f"{title}{note}", fontsize=10)
