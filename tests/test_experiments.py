@@ -386,8 +386,9 @@ def test_ablation_variants_set_what_they_name(tmp_path):
 
 
 def test_a_crowded_training_curve_plot_names_every_series_of_every_panel(tmp_path, monkeypatch):
-    """The archived K = 3 ablation has more series than fit in a panel, some in one mode only: each gets its
-    own colour and one legend beside the plots lists them all, in the report's series order."""
+    """The archived K = 3 ablation has more series than fit in a panel; with one variant's Mode 2 jobs taken
+    away it is in one panel only: each series gets its own colour, and one legend beside the plots lists
+    every panel's series once."""
     from matplotlib.figure import Figure
 
     from hicms.report.plots import MAX_SERIES_INSIDE
@@ -403,6 +404,9 @@ def test_a_crowded_training_curve_plot_names_every_series_of_every_panel(tmp_pat
     shutil.copytree(
         Path(__file__).resolve().parent.parent / "docs" / "runs" / "ablation_k3", tmp_path / "runs"
     )
+    for overrides in (tmp_path / "runs").glob("*/*/.hydra/overrides.yaml"):
+        if {"mode=burst", "+variant=gae"} <= set(yaml.safe_load(overrides.read_text())):
+            shutil.rmtree(overrides.parent.parent)
     make_report(tmp_path / "runs", tmp_path / "report")
     figure = next(fig for name, fig in saved.items() if "ablation_k3.png" in name)
     lines = {
@@ -412,7 +416,7 @@ def test_a_crowded_training_curve_plot_names_every_series_of_every_panel(tmp_pat
         if not line.get_label().startswith("_")
     }
     common, burst = ({line.get_label() for line in ax.get_lines()} for ax in figure.axes)
-    assert len(lines) > MAX_SERIES_INSIDE and common - burst  # crowded, and a series of one panel only
+    assert len(lines) > MAX_SERIES_INSIDE and common - burst == {"hicms [+variant=gae]"}
     legends = [ax.get_legend() for ax in figure.axes if ax.get_legend() is not None]
     assert len(legends) == 1
     named = [text.get_text() for text in legends[0].get_texts()]
