@@ -1,0 +1,8 @@
+- scenario=k3
+- mode=common
+- +variant=paper_cadence
+- seed=1
+- +experiment=ablation_k3
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs/runs
