@@ -29,6 +29,7 @@ def _color(algorithm: str | None):
 
 
 MAX_SERIES_INSIDE = 6
+LINE_STYLES = ("-", "--", ":", "-.")
 
 
 def _series_color(k: int):
@@ -39,8 +40,7 @@ def _series_color(k: int):
 
 
 def _line_style(algorithm: str | None) -> str:
-    styles = ["-", "--", ":", "-."]
-    return styles[ALGORITHMS.index(algorithm) % len(styles)] if algorithm in ALGORITHMS else "-"
+    return LINE_STYLES[ALGORITHMS.index(algorithm) % len(LINE_STYLES)] if algorithm in ALGORITHMS else "-"
 
 
 def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) -> int:
@@ -74,7 +74,7 @@ def plot_experiment(exp: Experiment, cells: list[Cell], path: Path, title: str) 
                     color, ls = _series_color(k), _line_style(mine[0].algorithm)
                 else:
                     color = _color(mine[0].algorithm)
-                    ls = ["-", "--", ":", "-."][k % 4] if mine[0].extras else "-"
+                    ls = LINE_STYLES[k % len(LINE_STYLES)] if mine[0].extras else "-"
                 if exp.curve:
                     mean, ci = curve_stats(mine[0], metric)
                     x = list(range(len(mean)))
