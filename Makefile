@@ -2,11 +2,16 @@
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
-STAMP := $(VENV)/.installed
-# the extras a new venv gets: dev (tests, lint); CI adds ray and slurm (the distributed launchers, whose tests
+# the extras the venv gets: dev (tests, lint); CI adds ray and slurm (the distributed launchers, whose tests
 # make test skips with a reason where they are absent): make test EXTRAS=dev,ray,slurm. Ray is left out of
-# the default because torchrl imports it whenever it is installed (about 2 s more for every process)
+# the default because torchrl imports it whenever it is installed (about 2 s more for every process). One
+# stamp per set of extras, so that naming other extras installs them into the existing venv
 EXTRAS ?= dev
+comma := ,
+STAMP := $(VENV)/.installed-$(subst $(comma),-,$(EXTRAS))
+# where pip finds torch's CPU build: here pip's own configuration names a folder that holds it; on a machine
+# without one, TORCH_INDEX=https://download.pytorch.org/whl/cpu (PyPI's Linux wheel is the multi-GB CUDA build)
+TORCH_INDEX ?=
 export WANDB_MODE ?= offline
 export PYTHONUNBUFFERED := 1
 
@@ -18,7 +23,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q "torch==2.13.0"
+	$(PY) -m pip install -q "torch==2.13.0" $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 	$(PY) -m pip install -q -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 

@@ -118,12 +118,12 @@ env:
   # individual (the paper: each agent's Pr - Pe) or team (every agent: the scenario's delivered minus rejected
   # volume per satellite, beyond the paper)
   reward: individual
-  # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md, "Rewards"): store_forward (the default: a later
-  # downlink by the chosen relay, under the paper's conditions, is credited to the relay decision that earned
-  # it), same_slot (a downlinking relay sends on in the same slot what it accepted; the sender is credited
-  # under the paper's conditions), none (the paper's same-slot X~ under one hop per slot: always 0) or
-  # unconditional (an origin is credited whenever anyone downlinks a mission it originated; results archived
-  # before store_forward became the default)
+  # the relay credit of eq. BMS_pro / TMS_pro (docs/model.md, "State, actions and rewards"): store_forward
+  # (the default: a later downlink by the chosen relay, under the paper's conditions, is credited to the relay
+  # decision that earned it), same_slot (a downlinking relay sends on in the same slot what it accepted; the
+  # sender is credited under the paper's conditions), none (the paper's same-slot X~ under one hop per slot:
+  # always 0) or unconditional (an origin is credited whenever anyone downlinks a mission it originated: the
+  # earlier readings' archived results, conf/variant/today.yaml)
   relay_credit: store_forward
   # when the TMS may choose an auxiliary domain (hierarchical only): no_station (the default: only while the
   # CS has no station in view, when the paper's TMS_pro can pay an auxiliary domain) or always (whenever its
@@ -164,7 +164,7 @@ eval:
   # JSON output file; null = <run folder>/eval.json
   out: null
   # sections in which a checkpoint's training may differ from this evaluation (cross-evaluation, recorded in
-  # the result), from mode, missions, resources, sgl, links, geometry, ground, time; [] = none
+  # the result), from mode, missions, resources, faults, sgl, links, geometry, ground, time; [] = none
   allow_changed: []
 
 # a checkpoint to evaluate (python -m hicms.evaluate ... checkpoint=PATH)

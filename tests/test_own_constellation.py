@@ -212,7 +212,7 @@ def test_the_job_identity_holds_the_tle_contents_not_the_path(tmp_path):
     assert ident(copy) != before
 
 
-def test_a_domain_swap_must_name_its_scenario_and_a_config_dir_is_searched_first(tmp_path):
+def test_a_domain_swap_must_name_its_scenario_and_a_config_dir_is_on_the_search_path(tmp_path):
     (tmp_path / "domain").mkdir()
     (tmp_path / "domain" / "mine.yaml").write_text(
         (REPO / "conf" / "domain" / "d1_iridium_tle.yaml").read_text()

@@ -1,6 +1,6 @@
 # @package _global_
-# Beyond the paper: why HICMS unlearns at K = 3 (training MCR peaks and decays; docs/model.md, "Rewards" and
-# "Learning"). Each sweep point is a named variant (conf/variant/*.yaml): today's HICMS, each change alone
+# Beyond the paper: why HICMS unlearns at K = 3 (training MCR peaks and decays; docs/model.md, "State,
+# actions and rewards" and "Learning"). Each sweep point is a named variant (conf/variant/*.yaml): today's HICMS, each change alone
 # (the paper's relay credit in its two readings, the TMS's no-station reading, GAE, standardised advantages,
 # the paper's update cadence), all of them combined, the two that end the unlearning together, ICMS and IDMS
 # today and under the paper's relay credit (reading b), and the defaults with GAE for HICMS and ICMS. Training

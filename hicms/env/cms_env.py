@@ -507,7 +507,7 @@ def make_env(
     device: str | None = None,
     config_dir: str | None = None,
 ) -> CmsEnv:
-    """Build an environment from Hydra overrides (with the user's ``config_dir`` searched first, see
+    """Build an environment from Hydra overrides (with the user's ``config_dir`` on the search path, see
     ``hicms.config.compose``) or a composed config; reuse ``plan`` when given."""
     cfg = cfg if cfg is not None else compose(overrides, config_dir=config_dir)
     return env_from_config(cfg, plan=plan, device=device)
