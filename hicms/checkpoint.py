@@ -137,11 +137,22 @@ def save_checkpoint(payload: dict[str, Any], path: str | Path) -> None:
     write_with(path, lambda fh: torch.save(payload, fh))
 
 
-def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    """A hicms checkpoint's payload, or a named error for a missing, foreign or corrupted file."""
+def require_checkpoint_file(path: str | Path) -> Path:
+    """``path`` as a file to load, or a named error (a run folder given for its checkpoint says so)."""
     path = Path(path)
+    if path.is_dir():
+        raise CheckpointError(
+            f"checkpoint={str(path)!r}: a folder, not a checkpoint file (a run folder's is "
+            f"{str(path / 'checkpoint.pt')!r})"
+        )
     if not path.is_file():
         raise CheckpointError(f"checkpoint={str(path)!r}: no such file")
+    return path
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """A hicms checkpoint's payload, or a named error for a missing, foreign or corrupted file."""
+    path = require_checkpoint_file(path)
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises several types for truncated or foreign files

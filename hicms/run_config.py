@@ -18,7 +18,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from hicms.atomic import TEMP_MARK
-from hicms.checkpoint import CHANGEABLE_FOR_EVALUATION, CheckpointError
+from hicms.checkpoint import CHANGEABLE_FOR_EVALUATION, require_checkpoint_file
 from hicms.config import (
     ConfigError,
     EnvSetup,
@@ -226,6 +226,7 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
             run.train.episodes,
             "must be > 0 (0, behaviour cloning alone, only with algorithm.imitation_episodes > 0)",
         )
+    run.env.faults.check_slot_length(run.plan.time.slot_s)
     from hicms.bound import BoundConfig
     from hicms.experiment import ExperimentConfig, experiment_config
 
@@ -260,8 +261,7 @@ def check_run(cfg: Any, entry: str) -> RunConfig:
             run.root.checkpoint,
             f"algorithm={spec.name} is learned: give checkpoint=PATH (a checkpoint.pt written by hicms.train)",
         )
-        if not Path(run.root.checkpoint).is_file():
-            raise CheckpointError(f"checkpoint={run.root.checkpoint!r}: no such file")
+        require_checkpoint_file(run.root.checkpoint)
     if run.root.checkpoint is not None and not spec.learned:
         raise ConfigError(
             f"checkpoint={run.root.checkpoint!r}: algorithm={spec.name} is rule-based and uses no checkpoint"

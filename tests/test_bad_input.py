@@ -189,6 +189,11 @@ QUICK = ["scenario=k2", "time.n_slots=6", "eval.episodes=1", "++algorithm.miniba
             [*QUICK, "algorithm=hicms", "checkpoint=missing.pt"],
             ["missing.pt", "no such file"],
         ),
+        (
+            "hicms.evaluate",
+            [*QUICK, "algorithm=hicms", "checkpoint=a_dir.json"],
+            ["checkpoint='", "a_dir.json': a folder, not a checkpoint file", "checkpoint.pt'"],
+        ),
         ("hicms.diagnose", [*QUICK, "algorithm=bts", "eval.deterministic=maybe"], ["eval.deterministic="]),
         ("hicms.bound", [*QUICK, "bound.out=a_file/bound.json"], ["bound.out=", "a_file"]),
         ("hicms.evaluate", [*QUICK, "algorithm=ncms", "hydra.run.dir=a_file/run"], ["hydra.run.dir="]),

@@ -1150,12 +1150,18 @@ def test_a_bound_run_meets_the_jobs_of_its_problem_however_each_names_it(tmp_pat
     assert problem_key(job, []) == problem_key(bound, [])
 
 
-def test_report_without_bounds_or_runs(tmp_path):
-    (tmp_path / "empty").mkdir()
-    summary = make_report(tmp_path / "empty", tmp_path / "report")
-    assert summary["experiments"] == [] and summary["problems"] == []
-    assert "No bound.json" in (tmp_path / "report" / "report.md").read_text()
+def test_a_report_needs_runs_and_says_when_it_has_no_bounds(tmp_path, tiny_runs, capsys):
+    """A folder without a job (a mistyped RUNS_DIR) is an error, not an empty evaluation that passes --check."""
+    (tmp_path / "empty" / "notes").mkdir(parents=True)
+    assert report_main([str(tmp_path / "empty"), "--check"]) == 2
+    assert capsys.readouterr().err == (
+        f"python -m hicms.report: error: RUNS_DIR={str(tmp_path / 'empty')!r}: no job or sweep folder of "
+        "python -m hicms.experiment under it\n"
+    )
+    assert not (tmp_path / "empty" / "report").exists()
     assert report_main([str(tmp_path / "nowhere")]) == 2
+    summary = make_report(tiny_runs, tmp_path / "report")
+    assert summary["experiments"] and "No bound.json" in (tmp_path / "report" / "report.md").read_text()
 
 
 def test_report_values_sort_with_their_numbers_read_as_numbers():

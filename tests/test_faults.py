@@ -286,6 +286,31 @@ def test_bad_fault_settings_name_the_key(override, message):
     assert message in str(info.value)
 
 
+def test_fault_means_must_fit_the_slot_length():
+    """heavy at time.slot_s=100: the IDLs fail every hour on average, so a slot starts a fault with
+    probability intensity x 100 / 3600, a probability up to intensity 36; an outage is at least one slot."""
+    from hicms.config import plan_config
+
+    def check(*overrides):
+        cfg = compose(["faults=heavy", *overrides])
+        env_setup(cfg).faults.check_slot_length(plan_config(cfg).time.slot_s)
+
+    check("faults.intensity=36", "faults.isl.mean_down_min=1.6667")
+    check("faults.intensity=100", "faults.isl.mean_up_h=0", "faults.idl.mean_up_h=0")  # rain, 9 h: 324
+    check("faults.intensity=0", "faults.isl.mean_down_min=0.5")  # no faults: nothing is drawn
+    with pytest.raises(
+        ConfigError, match=r"^faults.intensity=36.5: must be <= 36: with faults.idl.mean_up_h=1 h "
+    ):
+        check("faults.intensity=36.5")
+    with pytest.raises(ConfigError, match=r"^faults.isl.mean_down_min=1.0: must be at least one slot \(time"):
+        check("faults.isl.mean_down_min=1")
+    with pytest.raises(ConfigError, match=r"^faults.rain.mean_rain_min=1.0: must be at least one slot"):
+        check("faults.rain.mean_rain_min=1")
+    check("faults.rain.mean_rain_min=1", "faults.rain.mean_clear_h=0")  # it never rains
+    with pytest.raises(ConfigError, match=r"^faults.intensity=40.0: must be <= 36"):
+        env_from_config(compose(["faults=heavy", "faults.intensity=40"]))
+
+
 def test_cgr_that_knows_the_stations_plans_without_those_down_now():
     """``algorithm=cgr_station``: each slot's choices are CGR's replanned step towards the earliest-delivery
     routes of the nominal plan without the contacts of the stations down in that slot, the dynamic program

@@ -247,10 +247,41 @@ class FaultConfig:
     def validate(self, path: str) -> None:
         require(self.intensity >= 0, f"{path}.intensity", self.intensity, "must be >= 0 (0: no faults)")
 
+    def check_slot_length(self, slot_s: float) -> None:
+        """Each process as a two-state chain per slot of ``time.slot_s`` (docs/model.md, "Faults"): its spells
+        last at least one slot and at most one starts a slot, or no chain has the configured means."""
+        if not self.active:
+            return
+        processes = [(n, o.mean_down_min, o.mean_up_h) for n, o in self.outages().items()]
+        processes.append(("rain", self.rain.mean_rain_min, self.rain.mean_clear_h))
+        for name, down_min, up_h in processes:
+            if up_h == 0:  # never starts
+                continue
+            down_key, up_key = (
+                ("mean_rain_min", "mean_clear_h") if name == "rain" else ("mean_down_min", "mean_up_h")
+            )
+            require(
+                down_min * 60.0 >= slot_s,
+                f"faults.{name}.{down_key}",
+                down_min,
+                f"must be at least one slot (time.slot_s={slot_s:g} s: {slot_s / 60.0:g} min)",
+            )
+            most = up_h * 3600.0 / slot_s
+            require(
+                self.intensity <= most,
+                "faults.intensity",
+                self.intensity,
+                f"must be <= {most:g}: with faults.{name}.{up_key}={up_h:g} h and time.slot_s={slot_s:g} s a "
+                "larger one starts more than one spell a slot",
+            )
+
+    def outages(self) -> dict[str, OutageConfig]:
+        return {"isl": self.isl, "idl": self.idl, "station": self.station, "safe_mode": self.safe_mode}
+
     @property
     def active(self) -> bool:
         """Whether any fault can happen: an inactive model leaves every episode exactly fault-free."""
-        onsets = [o.mean_up_h for o in (self.isl, self.idl, self.station, self.safe_mode)]
+        onsets = [o.mean_up_h for o in self.outages().values()]
         return self.intensity > 0 and any(h > 0 for h in [*onsets, self.rain.mean_clear_h])
 
 

@@ -545,6 +545,7 @@ def env_for(
         if batch_size <= 0:
             raise ConfigError(f"batch_size={batch_size!r}: must be a positive count")
         setup = dataclasses.replace(setup, env=dataclasses.replace(setup.env, batch_size=batch_size))
+    setup.faults.check_slot_length(plan_cfg.time.slot_s)
     if plan is None:
         plan = build_contact_plan(plan_cfg, device="cpu")
     return CmsEnv(

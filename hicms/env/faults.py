@@ -43,9 +43,10 @@ class EpisodeFaults:
 
 def onset_and_end(mean_fault_s: float, mean_between_s: float, slot_s: float, intensity: float):
     """Per-slot probabilities that a fault starts and that it ends, for faults lasting ``mean_fault_s`` and
-    ``mean_between_s`` seconds apart on average (the onset rate times ``intensity``; 0 apart: never)."""
-    onset = 0.0 if mean_between_s == 0 else min(1.0, intensity * slot_s / mean_between_s)
-    return onset, min(1.0, slot_s / mean_fault_s)
+    ``mean_between_s`` seconds apart on average (the onset rate times ``intensity``; 0 apart: never); both are
+    at most 1 for a configuration ``FaultConfig.check_slot_length`` accepts."""
+    onset = 0.0 if mean_between_s == 0 else intensity * slot_s / mean_between_s
+    return onset, slot_s / mean_fault_s
 
 
 def two_state(rng: np.random.Generator, shape: tuple[int, int], onset: float, end: float) -> np.ndarray:

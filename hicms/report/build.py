@@ -86,8 +86,12 @@ def make_report(
     ``metrics`` adds tables of evaluation-episode fields beyond each experiment's own ``experiment.metrics``
     (such as ``per_domain.D2.completed``) wherever the runs recorded them."""
     root = runs_root(runs_dir)
-    out = writable_folder("--out", out if out is not None else root / "report")
     experiments = build_experiments(gather(root))
+    if not experiments:  # a mistyped folder must not pass for an empty evaluation
+        raise ConfigError(
+            f"RUNS_DIR={str(runs_dir)!r}: no job or sweep folder of python -m hicms.experiment under it"
+        )
+    out = writable_folder("--out", out if out is not None else root / "report")
     metrics = tuple(metrics)
     for metric in metrics:
         if not any(recorded_anywhere(e.cells, metric) for e in experiments):

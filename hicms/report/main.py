@@ -84,8 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"archived {archive_runs(args.runs_dir, args.archive)} files into {args.archive}")
         return 0
     summary = make_report(args.runs_dir, args.out, args.metric)
-    found = ", ".join(summary["experiments"]) or "no experiments found"
-    print(f"report: {summary['report']} ({found})")
+    print(f"report: {summary['report']} ({', '.join(summary['experiments'])})")
     for problem in summary["problems"]:
         print(f"incomplete: {problem}")
     return 1 if args.check and summary["problems"] else 0
