@@ -75,6 +75,12 @@ _INFO_TOPICS = {"all", "config", "defaults", "defaults-tree", "plugins", "search
 def hydra_argv(argv: list[str]) -> list[str]:
     """``argv`` with Hydra's options (``--config-dir DIR`` and the like) moved before the overrides, so that
     they work in any position (argparse stops reading options at the first override)."""
+    options, overrides = split_hydra_argv(argv)
+    return argv[:1] + options + overrides
+
+
+def split_hydra_argv(argv: list[str]) -> tuple[list[str], list[str]]:
+    """Hydra's options (with their values) and the overrides of a command line ``argv``."""
     options, rest = [], []
     i = 1
     while i < len(argv):
@@ -91,12 +97,36 @@ def hydra_argv(argv: list[str]) -> list[str]:
             continue
         (options if name in _VALUE_OPTIONS or arg in _FLAGS else rest).append(arg)
         i += 1
-    return argv[:1] + options + rest
+    return options, rest
+
+
+def unparsable_override(overrides: list[str]) -> str | None:
+    """The message for the first override outside Hydra's grammar (Hydra's own names only the fragment
+    where parsing stopped, not the override), or None."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import OverrideParseException
+
+    parser = OverridesParser.create()
+    for override in overrides:
+        try:
+            parser.parse_overrides([override])
+        except OverrideParseException as err:
+            lines = [line for line in str(err).splitlines() if line and not line.startswith("See ")]
+            return (
+                f"override {override!r}: {'; '.join(lines) or 'not in the override grammar'} (Hydra's "
+                "override grammar: https://hydra.cc/docs/1.2/advanced/override_grammar/basic)"
+            )
+    return None
 
 
 def run_entry_point(main: Callable[[], Any]) -> None:
-    """Run a Hydra entry point's ``main`` with Hydra's options accepted in any position."""
+    """Run a Hydra entry point's ``main`` with Hydra's options accepted in any position; an override outside
+    Hydra's grammar ends it with its named message, as Hydra's own errors do (status 1)."""
     sys.argv = hydra_argv(sys.argv)
+    bad = unparsable_override(split_hydra_argv(sys.argv)[1])
+    if bad is not None and not os.environ.get(DEBUG_ENV):
+        print(f"error: {bad}", file=sys.stderr)
+        sys.exit(1)
     main()
 
 

@@ -195,6 +195,11 @@ QUICK = ["scenario=k2", "time.n_slots=6", "eval.episodes=1", "++algorithm.miniba
             ["checkpoint='", "a_dir.json': a folder, not a checkpoint file", "checkpoint.pt'"],
         ),
         ("hicms.diagnose", [*QUICK, "algorithm=bts", "eval.deterministic=maybe"], ["eval.deterministic="]),
+        (
+            "hicms.evaluate",
+            [*QUICK, "algorithm=ncms", "eval.allow_changed=[faults"],
+            ["error: override 'eval.allow_changed=[faults': no viable alternative at input '[faults'"],
+        ),
         ("hicms.bound", [*QUICK, "bound.out=a_file/bound.json"], ["bound.out=", "a_file"]),
         ("hicms.evaluate", [*QUICK, "algorithm=ncms", "hydra.run.dir=a_file/run"], ["hydra.run.dir="]),
         (
