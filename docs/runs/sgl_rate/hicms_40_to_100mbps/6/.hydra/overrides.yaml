@@ -1,6 +1,0 @@
-- algorithm=hicms
-- sgl.fixed_rate_mbps=80
-- seed=0
-- +experiment=sgl_rate
-- eval.episodes=5
-- train.resume=True

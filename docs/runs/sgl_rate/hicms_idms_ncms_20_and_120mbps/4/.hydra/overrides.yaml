@@ -1,6 +1,0 @@
-- algorithm=hicms
-- sgl.fixed_rate_mbps=120
-- seed=1
-- +experiment=sgl_rate
-- eval.episodes=5
-- train.resume=True

@@ -1,6 +1,0 @@
-- algorithm=idms
-- sgl.fixed_rate_mbps=20
-- seed=0
-- +experiment=sgl_rate
-- eval.episodes=5
-- train.resume=True

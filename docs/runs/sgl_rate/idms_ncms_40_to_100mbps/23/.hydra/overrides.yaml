@@ -1,6 +1,0 @@
-- algorithm=ncms
-- sgl.fixed_rate_mbps=100
-- seed=2
-- +experiment=sgl_rate
-- eval.episodes=5
-- train.resume=True

@@ -1,0 +1,7 @@
+- algorithm=hicms
+- sgl.fixed_rate_mbps=100
+- seed=2
+- +experiment=sgl_rate
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs

@@ -1,0 +1,7 @@
+- algorithm=hicms
+- sgl.fixed_rate_mbps=40
+- seed=0
+- +experiment=sgl_rate
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs
