@@ -122,8 +122,9 @@ def unparsable_override(overrides: list[str]) -> str | None:
 def run_entry_point(main: Callable[[], Any]) -> None:
     """Run a Hydra entry point's ``main`` with Hydra's options accepted in any position; an override outside
     Hydra's grammar ends it with its named message, as Hydra's own errors do (status 1)."""
-    sys.argv = hydra_argv(sys.argv)
-    bad = unparsable_override(split_hydra_argv(sys.argv)[1])
+    options, overrides = split_hydra_argv(sys.argv)
+    sys.argv = sys.argv[:1] + options + overrides
+    bad = unparsable_override(overrides)
     if bad is not None and not os.environ.get(DEBUG_ENV):
         print(f"error: {bad}", file=sys.stderr)
         sys.exit(1)
