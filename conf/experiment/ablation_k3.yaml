@@ -1,11 +1,11 @@
 # @package _global_
 # Beyond the paper: why HICMS unlearns at K = 3 (training MCR peaks and decays; docs/model.md, "State,
-# actions and rewards" and "Learning"). Each sweep point is a named variant (conf/variant/*.yaml): today's HICMS, each change alone
-# (the paper's relay credit in its two readings, the TMS's no-station reading, GAE, standardised advantages,
-# the paper's update cadence), all of them combined, the two that end the unlearning together, ICMS and IDMS
-# today and under the paper's relay credit (reading b), and the defaults with GAE for HICMS and ICMS. Training
-# curves are the x axis, so the report draws every variant's MCR per episode and tabulates its last 10 % of
-# training and its evaluation.
+# actions and rewards" and "Learning"). Each sweep point is a named variant (conf/variant/*.yaml): today's
+# HICMS, each change alone (the paper's relay credit in its two readings, the TMS's no-station reading, GAE,
+# standardised advantages, the paper's update cadence), all of them combined, the two that end the
+# unlearning together, ICMS and IDMS today and under the paper's relay credit (reading b), and the
+# defaults with GAE for HICMS and ICMS. Training curves are the x axis, so the report draws every
+# variant's MCR per episode and tabulates its last 10 % of training and its evaluation.
 defaults:
   # the multirun, quiet logs and one logger group (conf/experiment_base/sweep.yaml)
   - /experiment_base/sweep
