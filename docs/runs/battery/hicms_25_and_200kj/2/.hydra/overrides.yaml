@@ -1,6 +1,0 @@
-- algorithm=hicms
-- resources={ncs_battery_kj:25,cs_battery_kj:50}
-- seed=2
-- +experiment=battery
-- eval.episodes=5
-- train.resume=True

@@ -1,7 +1,0 @@
-- algorithm=hicms
-- resources={ncs_battery_kj:75,cs_battery_kj:150}
-- seed=2
-- +experiment=battery
-- eval.episodes=5
-- train.resume=True
-- train.reuse_from=/work/main/docs/runs

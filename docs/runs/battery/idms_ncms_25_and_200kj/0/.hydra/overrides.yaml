@@ -1,6 +1,0 @@
-- algorithm=idms
-- resources={ncs_battery_kj:25,cs_battery_kj:50}
-- seed=0
-- +experiment=battery
-- eval.episodes=5
-- train.resume=True

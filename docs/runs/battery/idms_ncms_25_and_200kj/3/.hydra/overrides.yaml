@@ -1,6 +1,0 @@
-- algorithm=idms
-- resources={ncs_battery_kj:200,cs_battery_kj:400}
-- seed=0
-- +experiment=battery
-- eval.episodes=5
-- train.resume=True

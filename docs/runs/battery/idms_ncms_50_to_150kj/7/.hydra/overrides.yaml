@@ -1,7 +1,0 @@
-- algorithm=idms
-- resources={ncs_battery_kj:100,cs_battery_kj:200}
-- seed=1
-- +experiment=battery
-- eval.episodes=5
-- train.resume=True
-- train.reuse_from=/work/main/docs/runs

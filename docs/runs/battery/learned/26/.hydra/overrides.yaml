@@ -1,0 +1,7 @@
+- algorithm=idms
+- resources={ncs_battery_kj:75,cs_battery_kj:150}
+- seed=2
+- +experiment=battery
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs

@@ -1,0 +1,7 @@
+- algorithm=idms
+- resources={ncs_battery_kj:150,cs_battery_kj:300}
+- seed=0
+- +experiment=battery
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs

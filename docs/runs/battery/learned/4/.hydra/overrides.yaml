@@ -1,0 +1,7 @@
+- algorithm=hicms
+- resources={ncs_battery_kj:50,cs_battery_kj:100}
+- seed=1
+- +experiment=battery
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs

@@ -1,0 +1,7 @@
+- algorithm=hicms
+- resources={ncs_battery_kj:100,cs_battery_kj:200}
+- seed=0
+- +experiment=battery
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs
