@@ -1,0 +1,7 @@
+- algorithm=hicms
+- scenario.domains.D1.missions.common_total=10560
+- seed=0
+- +experiment=cm_count
+- eval.episodes=5
+- train.resume=True
+- train.reuse_from=/work/main/docs
