@@ -72,15 +72,10 @@ _INFO = {"-i", "--info"}
 _INFO_TOPICS = {"all", "config", "defaults", "defaults-tree", "plugins", "searchpath"}
 
 
-def hydra_argv(argv: list[str]) -> list[str]:
-    """``argv`` with Hydra's options (``--config-dir DIR`` and the like) moved before the overrides, so that
-    they work in any position (argparse stops reading options at the first override)."""
-    options, overrides = split_hydra_argv(argv)
-    return argv[:1] + options + overrides
-
-
 def split_hydra_argv(argv: list[str]) -> tuple[list[str], list[str]]:
-    """Hydra's options (with their values) and the overrides of a command line ``argv``."""
+    """Hydra's options (``--config-dir DIR`` and the like, with their values) and the overrides of a command
+    line ``argv``, so that the options can go first and work in any position (argparse stops reading options
+    at the first override)."""
     options, rest = [], []
     i = 1
     while i < len(argv):

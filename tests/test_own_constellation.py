@@ -229,13 +229,13 @@ def test_a_domain_swap_must_name_its_scenario_and_a_config_dir_is_on_the_search_
 
 
 def test_hydra_options_work_in_any_position():
-    from hicms.cli import hydra_argv
+    from hicms.cli import split_hydra_argv
 
     argv = ["prog", "a=1", "--config-dir", "my", "b=2", "-m", "--config-name=x", "c=3"]
-    assert hydra_argv(argv) == ["prog", "--config-dir", "my", "-m", "--config-name=x", "a=1", "b=2", "c=3"]
+    assert split_hydra_argv(argv) == (["--config-dir", "my", "-m", "--config-name=x"], ["a=1", "b=2", "c=3"])
     # --info takes a topic only when one follows
-    assert hydra_argv(["prog", "a=1", "--info", "b=2"]) == ["prog", "--info", "a=1", "b=2"]
-    assert hydra_argv(["prog", "a=1", "--info", "defaults"]) == ["prog", "--info", "defaults", "a=1"]
+    assert split_hydra_argv(["prog", "a=1", "--info", "b=2"]) == (["--info"], ["a=1", "b=2"])
+    assert split_hydra_argv(["prog", "a=1", "--info", "defaults"]) == (["--info", "defaults"], ["a=1"])
 
 
 DOC = REPO / "docs" / "own_constellation.md"
